@@ -1,0 +1,27 @@
+"""ament_python build of hunting_control (also installable with pip for the project venv)."""
+
+from setuptools import find_packages, setup
+
+package_name = 'hunting_control'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={package_name: []},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Hunting Control Maintainers',
+    maintainer_email='maintainers@hunting-control.org',
+    description='See package.xml.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'controller = hunting_control.controller_node:main',
+        ],
+    },
+)

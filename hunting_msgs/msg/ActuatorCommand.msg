@@ -1,0 +1,9 @@
+# Force demand for every actuator, answering one VehicleState.
+
+# stamp: time at which the controller computed the command (sim time under use_sim_time).
+std_msgs/Header header
+# The VehicleState.seq this command answers (lockstep pairing, latency and staleness checks).
+uint64 seq
+# Demanded force per actuator, N, in VehicleState.actuator_stroke order. Finite, |force| <= the
+# simulator's command limit, or the command is rejected and the actuators fall back to passive.
+float64[] force
