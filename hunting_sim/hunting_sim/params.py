@@ -1,0 +1,388 @@
+"""Typed, validated HV3 parameters loaded from YAML (model.md section 1, data/params-hv3.yaml).
+
+Every value is checked when a dataclass is built (also after ``dataclasses.replace``), so a bad
+value is reported as ``ParameterError`` naming the key and the broken rule, never as a numpy
+traceback from deep inside the model. The packaged default set lives in
+``hunting_sim/data/params-hv3.yaml``; each of its lines carries its justification.
+
+Rules (the ones a user can break):
+
+* every number must be a real, finite number (``bool`` and strings are refused);
+* masses, inertias, lengths, creep coefficients, damper coefficients, blow-off velocity,
+  series stiffness, flange stiffness/clearance/transition length: strictly positive;
+* secondary stiffness/damping (``k_sy``, ``c_sy``, ``k_sx``, ``b_s``): non-negative (zero removes
+  the element, which the kinematic-limit test uses);
+* ``c_y2 <= c_y1`` (blow-off lowers the damping) and ``0 < h_y < 1`` (the blend stays between
+  zero and twice the blow-off velocity);
+* ``n_d_passive``, ``n_d_active``: non-negative integers;
+* conicity tables: at least 2 rows of (y [m], lambda_e [-]), y starting at 0 and strictly
+  increasing, lambda_e >= 0;
+* unknown and missing keys are errors (a typo must not silently fall back to a default).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+__all__ = [
+    'ParameterError',
+    'VehicleParams',
+    'YawDamperParams',
+    'FlangeParams',
+    'ConicityStage',
+    'HV3Params',
+    'STAGES',
+    'GAIN_TERMS',
+    'default_params_path',
+    'load_params',
+    'validate_conicity_table',
+]
+
+STAGES = ('new', 'mid-worn', 'end-worn')
+GAIN_TERMS = ('k1', 'c1', 'k2', 'k3', 'c3')
+
+
+class ParameterError(ValueError):
+    """A parameter value or file breaks a rule; the message names the key and the rule."""
+
+
+# --- scalar checks ------------------------------------------------------------------------------
+
+def _number(key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(f'{key}: must be a real number, got {type(value).__name__} {value!r}')
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f'{key}: must be finite, got {v!r}')
+    return v
+
+
+def _positive(key: str, value: Any) -> float:
+    v = _number(key, value)
+    if not v > 0.0:
+        raise ParameterError(f'{key}: must be > 0, got {v!r}')
+    return v
+
+
+def _nonneg(key: str, value: Any) -> float:
+    v = _number(key, value)
+    if v < 0.0:
+        raise ParameterError(f'{key}: must be >= 0, got {v!r}')
+    return v
+
+
+def _count(key: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer, float)):
+        raise ParameterError(f'{key}: must be a non-negative integer, got {value!r}')
+    if isinstance(value, float) and not value.is_integer():
+        raise ParameterError(f'{key}: must be a non-negative integer, got {value!r}')
+    v = int(value)
+    if v < 0:
+        raise ParameterError(f'{key}: must be a non-negative integer, got {v!r}')
+    return v
+
+
+def _check_fields(obj, prefix: str, rules: dict) -> None:
+    # frozen dataclasses: write the normalised (float/int) values back through object.__setattr__
+    for f in fields(obj):
+        rule = rules.get(f.name)
+        if rule is None:
+            continue
+        object.__setattr__(obj, f.name, rule(f'{prefix}.{f.name}', getattr(obj, f.name)))
+
+
+# --- dataclasses --------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Half-vehicle inertia, geometry, creep and secondary-suspension data (model.md section 1)."""
+
+    m_c: float
+    m_f: float
+    m_w: float
+    J_f: float
+    J_w: float
+    a: float
+    b: float
+    r0: float
+    f11: float
+    f22: float
+    k_sy: float
+    c_sy: float
+    k_sx: float
+    b_s: float
+
+    _RULES = {
+        'm_c': _positive, 'm_f': _positive, 'm_w': _positive, 'J_f': _positive,
+        'J_w': _positive, 'a': _positive, 'b': _positive, 'r0': _positive,
+        'f11': _positive, 'f22': _positive, 'k_sy': _nonneg, 'c_sy': _nonneg,
+        'k_sx': _nonneg, 'b_s': _nonneg,
+    }
+
+    def __post_init__(self):
+        _check_fields(self, 'vehicle', self._RULES)
+
+    @property
+    def m_b(self) -> float:
+        """Bogie mass m_f + 2 m_w (wheelsets rigidly attached)."""
+        return self.m_f + 2.0 * self.m_w
+
+    @property
+    def J_b(self) -> float:
+        """Bogie yaw inertia J_f + 2 (J_w + m_w a^2)."""
+        return self.J_f + 2.0 * (self.J_w + self.m_w * self.a ** 2)
+
+    @property
+    def K_spsi(self) -> float:
+        """Air-spring yaw stiffness 2 k_sx b_s^2 [N m/rad]."""
+        return 2.0 * self.k_sx * self.b_s ** 2
+
+
+@dataclass(frozen=True)
+class YawDamperParams:
+    """Maxwell yaw damper with blow-off, per damper (model.md section 1, 'Yaw dampers')."""
+
+    n_d_passive: int
+    n_d_active: int
+    c_y1: float
+    c_y2: float
+    v_y0: float
+    h_y: float
+    k_d: float
+    b_d: float
+
+    _RULES = {
+        'n_d_passive': _count, 'n_d_active': _count, 'c_y1': _positive, 'c_y2': _positive,
+        'v_y0': _positive, 'h_y': _positive, 'k_d': _positive, 'b_d': _positive,
+    }
+
+    def __post_init__(self):
+        _check_fields(self, 'yaw_damper', self._RULES)
+        if self.c_y2 > self.c_y1:
+            raise ParameterError(
+                f'yaw_damper.c_y2: must be <= c_y1 (blow-off lowers the damping), '
+                f'got c_y2={self.c_y2!r} > c_y1={self.c_y1!r}')
+        if not self.h_y < 1.0:
+            raise ParameterError(f'yaw_damper.h_y: must be < 1 (blend inside (0, 2 v_y0)), '
+                                 f'got {self.h_y!r}')
+
+
+@dataclass(frozen=True)
+class FlangeParams:
+    """Exponential flange-contact model, per wheelset (model.md section 1, 'Flange force')."""
+
+    k_fl: float
+    delta: float
+    eps: float
+
+    _RULES = {'k_fl': _positive, 'delta': _positive, 'eps': _positive}
+
+    def __post_init__(self):
+        _check_fields(self, 'flange', self._RULES)
+
+
+@dataclass(frozen=True)
+class ConicityStage:
+    """Closed form lambda_e(u) = lam0 + (lam1 - lam0) q/(1+q), q = (u/uc)^2 (model.md section 1)."""
+
+    lam0: float
+    lam1: float
+    uc: float
+    name: str = ''
+
+    def __post_init__(self):
+        p = f'conicity.{self.name}' if self.name else 'conicity'
+        object.__setattr__(self, 'lam0', _nonneg(p + '.lam0', self.lam0))
+        object.__setattr__(self, 'lam1', _nonneg(p + '.lam1', self.lam1))
+        object.__setattr__(self, 'uc', _positive(p + '.uc', self.uc))
+
+    def lambda_e(self, u):
+        """The closed form at amplitude u = |y| [m] (vectorised)."""
+        q = (np.abs(np.asarray(u, dtype=float)) / self.uc) ** 2
+        return self.lam0 + (self.lam1 - self.lam0) * q / (1.0 + q)
+
+
+def validate_conicity_table(key: str, table: Any) -> np.ndarray:
+    """Check a (y, lambda_e) table and return it as a float (N, 2) array.
+
+    Rules: N >= 2 rows of two finite numbers, y[0] == 0, y strictly increasing, lambda_e >= 0.
+    """
+    try:
+        arr = np.array(table, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f'{key}: must be a list of [y, lambda_e] rows of numbers ({exc})') \
+            from None
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ParameterError(f'{key}: must have shape (N, 2) = rows of [y, lambda_e], '
+                             f'got shape {arr.shape}')
+    if arr.shape[0] < 2:
+        raise ParameterError(f'{key}: needs at least 2 rows, got {arr.shape[0]}')
+    bad = np.argwhere(~np.isfinite(arr))
+    if bad.size:
+        i, j = bad[0]
+        raise ParameterError(f'{key}: row {i} column {j} must be finite, got {arr[i, j]!r}')
+    y, lam = arr[:, 0], arr[:, 1]
+    if y[0] != 0.0:
+        raise ParameterError(f'{key}: y must start at 0 (lambda_e(0) is the linear conicity), '
+                             f'got y[0]={y[0]!r}')
+    dy = np.diff(y)
+    if np.any(dy <= 0.0):
+        i = int(np.argmax(dy <= 0.0)) + 1
+        raise ParameterError(f'{key}: y must be strictly increasing, row {i} has y={y[i]!r} '
+                             f'after y={y[i - 1]!r}')
+    if np.any(lam < 0.0):
+        i = int(np.argmax(lam < 0.0))
+        raise ParameterError(f'{key}: lambda_e must be >= 0, row {i} has {lam[i]!r}')
+    return arr
+
+
+def _gain_lists(key: str, value: Any) -> dict[str, list[float]]:
+    if not isinstance(value, dict):
+        raise ParameterError(f'{key}: must be a mapping term -> list of gains')
+    out = {}
+    for term, vals in value.items():
+        if term not in GAIN_TERMS:
+            raise ParameterError(f'{key}.{term}: unknown key (allowed: {", ".join(GAIN_TERMS)})')
+        if not isinstance(vals, (list, tuple)):
+            raise ParameterError(f'{key}.{term}: must be a list of numbers')
+        out[term] = [_number(f'{key}.{term}[{i}]', v) for i, v in enumerate(vals)]
+    return out
+
+
+@dataclass(frozen=True)
+class HV3Params:
+    """The complete HV3 parameter set (model.md section 1).
+
+    ``conicity`` maps a wear-stage name to its closed form, ``conicity_tables`` the same names to
+    (N, 2) arrays of (y [m], lambda_e [-]); ``study_gains`` maps a control term to the gain values
+    of the paper-style study. Use ``replace`` (or ``dataclasses.replace``) for studies: the result
+    is validated again.
+    """
+
+    vehicle: VehicleParams
+    yaw_damper: YawDamperParams
+    flange: FlangeParams
+    conicity: dict = field(default_factory=dict)
+    conicity_tables: dict = field(default_factory=dict)
+    study_gains: dict = field(default_factory=dict)
+    source: str = ''
+
+    def __post_init__(self):
+        for name, cls in (('vehicle', VehicleParams), ('yaw_damper', YawDamperParams),
+                          ('flange', FlangeParams)):
+            if not isinstance(getattr(self, name), cls):
+                raise ParameterError(f'{name}: must be a {cls.__name__}')
+        con = {}
+        for k, st in dict(self.conicity).items():
+            if not isinstance(st, ConicityStage):
+                raise ParameterError(f'conicity.{k}: must be a ConicityStage')
+            con[k] = st
+        object.__setattr__(self, 'conicity', con)
+        tabs = {k: validate_conicity_table(f'conicity_tables.{k}', t)
+                for k, t in dict(self.conicity_tables).items()}
+        object.__setattr__(self, 'conicity_tables', tabs)
+        object.__setattr__(self, 'study_gains', _gain_lists('study_gains', dict(self.study_gains)))
+
+    def replace(self, **changes) -> HV3Params:
+        """Copy with top-level fields replaced; shorthand ``vehicle={'k_d': ...}`` style dicts
+        update the named sub-dataclass (e.g. ``p.replace(yaw_damper={'k_d': 8e6})``)."""
+        upd = {}
+        for k, v in changes.items():
+            cur = getattr(self, k, None)
+            if dataclasses.is_dataclass(cur) and isinstance(v, dict):
+                allowed = {f.name for f in fields(cur)}
+                for kk in v:
+                    if kk not in allowed:
+                        raise ParameterError(f'{k}.{kk}: unknown key (allowed: '
+                                             f'{", ".join(sorted(allowed))})')
+                upd[k] = dataclasses.replace(cur, **v)
+            else:
+                upd[k] = v
+        return dataclasses.replace(self, **upd)
+
+
+# --- YAML loading -------------------------------------------------------------------------------
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads YAML 1.2 floats such as ``1e7`` (PyYAML keeps them as str)."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                   |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$''', re.X),
+    list('-+0123456789.'))
+
+_TOP_KEYS = ('vehicle', 'yaw_damper', 'flange', 'conicity', 'conicity_tables', 'study_gains')
+
+
+def default_params_path() -> Path:
+    """The packaged default parameter file ``hunting_sim/data/params-hv3.yaml``."""
+    return Path(__file__).resolve().parent / 'data' / 'params-hv3.yaml'
+
+
+def _section(cls, key: str, raw: Any, extra: dict | None = None):
+    if not isinstance(raw, dict):
+        raise ParameterError(f'{key}: must be a mapping')
+    names = [f.name for f in fields(cls) if f.name != 'name']
+    for k in raw:
+        if k not in names:
+            raise ParameterError(f'{key}.{k}: unknown key (allowed: {", ".join(names)})')
+    missing = [n for n in names if n not in raw]
+    if missing:
+        raise ParameterError(f'{key}: missing key(s) {", ".join(missing)}')
+    return cls(**raw, **(extra or {}))
+
+
+def params_from_dict(raw: Any, source: str = '<dict>') -> HV3Params:
+    """Build and validate ``HV3Params`` from the nested mapping of the YAML layout."""
+    if not isinstance(raw, dict):
+        raise ParameterError(f'{source}: top level must be a mapping with keys {_TOP_KEYS}')
+    for k in raw:
+        if k not in _TOP_KEYS:
+            raise ParameterError(f'{k}: unknown key (allowed: {", ".join(_TOP_KEYS)})')
+    for k in ('vehicle', 'yaw_damper', 'flange'):
+        if k not in raw:
+            raise ParameterError(f'{k}: missing section')
+    con_raw = raw.get('conicity', {}) or {}
+    if not isinstance(con_raw, dict):
+        raise ParameterError('conicity: must be a mapping stage -> {lam0, lam1, uc}')
+    conicity = {name: _section(ConicityStage, f'conicity.{name}', st, {'name': name})
+                for name, st in con_raw.items()}
+    tabs = raw.get('conicity_tables', {}) or {}
+    if not isinstance(tabs, dict):
+        raise ParameterError('conicity_tables: must be a mapping stage -> [[y, lambda_e], ...]')
+    return HV3Params(
+        vehicle=_section(VehicleParams, 'vehicle', raw['vehicle']),
+        yaw_damper=_section(YawDamperParams, 'yaw_damper', raw['yaw_damper']),
+        flange=_section(FlangeParams, 'flange', raw['flange']),
+        conicity=conicity,
+        conicity_tables=dict(tabs),
+        study_gains=raw.get('study_gains', {}) or {},
+        source=source,
+    )
+
+
+def load_params(path: str | Path | None = None) -> HV3Params:
+    """Load and validate an HV3 parameter YAML file (None: the packaged default set)."""
+    p = default_params_path() if path is None else Path(path)
+    try:
+        text = p.read_text(encoding='utf-8')
+    except OSError as exc:
+        raise ParameterError(f'{p}: cannot read parameter file ({exc.strerror})') from None
+    try:
+        raw = yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ParameterError(f'{p}: invalid YAML ({exc})') from None
+    return params_from_dict(raw, source=str(p))
