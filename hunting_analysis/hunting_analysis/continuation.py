@@ -20,7 +20,9 @@ Special points:
   the arclength step until ``|dV/ds|`` is below 1e-7 of the tangent norm;
 * ``PD`` (period doubling): a real multiplier crosses -1;
 * ``NS`` (torus, Neimark-Sacker): a complex pair crosses the unit circle;
-  PD and NS are flagged between two points with a linearly interpolated speed.
+* ``BP`` (branch point of cycles): a real multiplier crosses +1 away from a fold
+  (in the odd-symmetric HV3, the symmetric cycle gives way to asymmetric ones);
+  PD, NS and BP are flagged between two points with a linearly interpolated speed.
 
 Stability from the Floquet multipliers (the trivial multiplier, closest to 1,
 removed; its distance to 1 is kept as an accuracy indicator).
@@ -37,6 +39,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .collocation import Collocation, Mesh
+from .floquet import classify as _flags
 
 
 @dataclass
@@ -185,16 +188,6 @@ def _classify_multipliers(M: np.ndarray):
     return rest, triv
 
 
-def _flags(mu: np.ndarray):
-    out = np.abs(mu) > 1.0
-    real = np.abs(mu.imag) <= 1e-9 * np.maximum(1.0, np.abs(mu))
-    return {
-        'unstable': int(np.sum(out)),
-        'pd': int(np.sum(out & real & (mu.real < 0))),
-        'ns': int(np.sum(out & ~real)),
-    }
-
-
 def continue_orbits(system, U0: np.ndarray, T0: float, V0: float, t0: np.ndarray,
                     Uref: np.ndarray, mesh: Mesh, scale: np.ndarray, *, ds: float = 0.02,
                     ds_min: float = 1e-6, ds_max: float = 0.1, v_min: float = -np.inf,
@@ -257,8 +250,8 @@ def continue_orbits(system, U0: np.ndarray, T0: float, V0: float, t0: np.ndarray
             first = False
         elif points:
             prev = points[-1]
-            if locate_folds and np.sign(p.tangent_V) != np.sign(prev.tangent_V) \
-                    and prev.tangent_V != 0:
+            fold = np.sign(p.tangent_V) != np.sign(prev.tangent_V) and prev.tangent_V != 0
+            if locate_folds and fold:
                 lp = _locate_fold(st, col, X_prev, t_prev, prow, ds, prev.tangent_V,
                                   p.tangent_V, make_point)
                 if lp is not None:
@@ -266,6 +259,11 @@ def continue_orbits(system, U0: np.ndarray, T0: float, V0: float, t0: np.ndarray
                     special.append({'type': 'LP', 'V': lp.V, 'T': lp.T,
                                     'index': len(points) - 1, 'note': 'fold of cycles'})
             if prev_flags is not None:
+                if flags['real_pos'] != prev_flags['real_pos'] and not fold:
+                    special.append({'type': 'BP', 'V': 0.5 * (prev.V + p.V),
+                                    'index': len(points),
+                                    'note': 'real multiplier crosses +1 without a fold '
+                                            '(branch point of cycles, e.g. symmetry breaking)'})
                 for key, name in (('pd', 'PD'), ('ns', 'NS')):
                     if flags[key] != prev_flags[key]:
                         special.append({'type': name, 'V': 0.5 * (prev.V + p.V),

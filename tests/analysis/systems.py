@@ -13,7 +13,8 @@ class NormalFormHopf:
     omega + b1 r^2 + b2 r^4 (b = Im c); radial Floquet exponent 2 a1 r^2 + 4 a2 r^4;
     w multiplier exp(-k T). With a1 > 0 > a2 the Hopf point is subcritical and the
     branch folds at r^2 = -a1 / (2 a2), mu = a1^2 / (4 a2).
-    First Lyapunov coefficient (Kuznetsov's normalisation): l1 = a1 / omega.
+    First Lyapunov coefficient in Kuznetsov's normalisation (x = z q + conj(z q), <q, q> = 1,
+    so z = (X + iY)/sqrt(2) and the z-equation has cubic coefficient 2 c1): l1 = 2 a1 / omega.
     """
 
     n_states = 3
@@ -39,7 +40,7 @@ class NormalFormHopf:
         single = x.ndim == 1
         if single:
             x = x[:, None]
-        X, Y, W = x[0], x[1], x[2]
+        X, Y = x[0], x[1]
         mu = V - self.v0
         r2 = X * X + Y * Y
         A = mu + self.a1 * r2 + self.a2 * r2 * r2
