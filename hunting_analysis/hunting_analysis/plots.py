@@ -1,0 +1,175 @@
+"""Bifurcation diagrams and root loci (matplotlib, Agg): stable solid, unstable dashed; PNG + SVG.
+"""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .linear_stability import root_locus, spectral_abscissa  # noqa: E402
+
+G = 9.81
+KMH = 3.6
+
+QUANTITIES = {
+    'amp_y_lead': ('leading wheelset lateral amplitude [mm]', 1e3),
+    'frequency': ('hunting frequency [Hz]', 1.0),
+    'control_force': ('control force amplitude [kN]', 1e-3),
+    'acc_band': ('frame lateral acceleration, 0.5-10 Hz peak [g]', 1 / G),
+    'acc_peak': ('frame lateral acceleration, raw peak [g]', 1 / G),
+}
+
+
+def save(fig, out_dir: str, name: str) -> list:
+    os.makedirs(out_dir, exist_ok=True)
+    files = []
+    for ext in ('png', 'svg'):
+        p = os.path.join(out_dir, f'{name}.{ext}')
+        fig.savefig(p, dpi=130, bbox_inches='tight')
+        files.append(p)
+    plt.close(fig)
+    return files
+
+
+def plot_branch(ax, branch, key: str, color=None, label=None, scale: float = 1.0,
+                equilibrium: bool = True, lw: float = 1.8):
+    """One quantity of a branch against speed (km/h): stable solid, unstable dashed. The
+    centred equilibrium (amplitude 0, stable below V_H) is drawn for amplitude-like keys."""
+    V = branch.array('V') * KMH
+    y = branch.array(key) * scale
+    first = True
+    for i0, i1, stable in branch.segments():
+        ax.plot(V[i0:i1], y[i0:i1], '-' if stable else '--', color=color, lw=lw,
+                label=label if first else None)
+        first = False
+        color = ax.lines[-1].get_color()
+    if equilibrium and key not in ('frequency',) and branch.v_hopf:
+        vh = branch.v_hopf * KMH
+        lo, hi = ax.get_xlim()
+        ax.plot([min(lo, V.min()), vh], [0, 0], '-', color=color, lw=lw * 0.6)
+        ax.plot([vh, max(hi, V.max())], [0, 0], '--', color=color, lw=lw * 0.6)
+    for s in branch.special:
+        if s['type'] == 'LP':
+            p = branch.points[s['index']]
+            ax.plot(p.V * KMH, p.measures[key] * scale, 'o', mfc='none', color=color, ms=6)
+        if s['type'] == 'HOPF' and key not in ('frequency',):
+            ax.plot(s['V'] * KMH, 0.0, 's', color=color, ms=5)
+    return color
+
+
+def _style(ax, ylabel, xlabel='speed [km/h]'):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def branch_figure(result, out_dir: str, name: str, title: str = '') -> list:
+    """2 x 2 figure of one branch: amplitude, frame acceleration, frequency, control force."""
+    fig, axs = plt.subplots(2, 2, figsize=(11, 7.5))
+    keys = ['amp_y_lead', 'acc_band', 'frequency', 'control_force']
+    for ax, key in zip(axs.ravel(), keys):
+        lab, sc = QUANTITIES[key]
+        plot_branch(ax, result.branch, key, color='C0', label='periodic orbits', scale=sc)
+        if key == 'acc_band':
+            plot_branch(ax, result.branch, 'acc_peak', color='C1', label='raw peak', scale=1 / G,
+                        equilibrium=False, lw=1.0)
+            ax.axhline(0.8, color='r', lw=1, label='0.8 g alarm')
+        _style(ax, lab)
+        ax.legend(fontsize=8)
+    _footnote(fig, result)
+    fig.suptitle(title or result.label)
+    return save(fig, out_dir, name)
+
+
+def _footnote(fig, result):
+    txt = f"V_H = {result.hopf['v_h_kmh']:.1f} km/h, f_H = {result.hopf['f_h_hz']:.2f} Hz" \
+        if result.hopf.get('found') else ''
+    if result.v_nl_kmh:
+        txt += f", V_nl (fold) = {result.v_nl_kmh:.1f} km/h"
+    txt += '   (solid: stable, dashed: unstable; o: fold, square: Hopf)'
+    fig.text(0.5, 0.005, txt, ha='center', fontsize=9)
+
+
+def fig7(result, out_dir: str) -> list:
+    """Paper Fig. 7: passive end-worn bifurcation diagram and frame acceleration with 0.8 g."""
+    fig, axs = plt.subplots(1, 2, figsize=(12, 4.8))
+    plot_branch(axs[0], result.branch, 'amp_y_lead', color='C0', label='limit cycles',
+                scale=1e3)
+    _style(axs[0], QUANTITIES['amp_y_lead'][0])
+    axs[0].legend()
+    plot_branch(axs[1], result.branch, 'acc_band', color='C0', label='0.5-10 Hz peak',
+                scale=1 / G)
+    plot_branch(axs[1], result.branch, 'acc_peak', color='C1', label='raw peak', scale=1 / G,
+                equilibrium=False, lw=1.0)
+    axs[1].axhline(0.8, color='r', lw=1.2, label='0.8 g alarm limit')
+    axs[1].axvline(350, color='gray', lw=0.8, ls=':')
+    _style(axs[1], 'frame lateral acceleration [g]')
+    axs[1].legend()
+    _footnote(fig, result)
+    fig.suptitle('Passive bogie, end-worn wheels (paper Fig. 7)')
+    return save(fig, out_dir, 'fig7_passive_end_worn')
+
+
+def term_figure(term: str, gains, results, out_dir: str, units: str, name: str) -> list:
+    """Paper Figs. 8-12: bifurcation diagram, frequency, control force, frame acc vs speed."""
+    fig, axs = plt.subplots(2, 2, figsize=(12, 8))
+    keys = ['amp_y_lead', 'frequency', 'control_force', 'acc_band']
+    cmap = plt.get_cmap('viridis')
+    for j, (g, r) in enumerate(zip(gains, results)):
+        col = cmap(j / max(len(gains) - 1, 1) * 0.9)
+        lab = f'{term} = {g:.3g} {units}' + (f' (V_H {r.hopf["v_h_kmh"]:.0f} km/h)'
+                                               if r.hopf.get('found') else '')
+        for ax, key in zip(axs.ravel(), keys):
+            if r.branch is not None:
+                plot_branch(ax, r.branch, key, color=col, label=lab, scale=QUANTITIES[key][1])
+    for ax, key in zip(axs.ravel(), keys):
+        _style(ax, QUANTITIES[key][0])
+        if key == 'acc_band':
+            ax.axhline(0.8, color='r', lw=1, label='0.8 g alarm')
+    axs[0, 0].legend(fontsize=8)
+    axs[1, 1].legend(fontsize=8)
+    fig.text(0.5, 0.005, 'active bogie, end-worn wheels, ideal actuator; solid: stable, '
+             'dashed: unstable; o: fold', ha='center', fontsize=9)
+    fig.suptitle(f'{name} control ({term})')
+    return save(fig, out_dir, f'fig_{term}')
+
+
+def wear_figure(models: dict, out_dir: str, v_kmh=(50, 700)) -> list:
+    """Largest real part of the eigenvalues against speed, and the root locus, per stage."""
+    V = np.linspace(v_kmh[0], v_kmh[1], 300) / KMH
+    fig, axs = plt.subplots(1, 2, figsize=(12, 4.8))
+    for label, model in models.items():
+        sa = [spectral_abscissa(model, v) for v in V]
+        axs[0].plot(V * KMH, sa, label=label)
+        lam = root_locus(model, V[::3])
+        osc = lam.imag > 1e-6
+        sc = axs[1].scatter(lam.real[osc], lam.imag[osc] / (2 * np.pi), s=5, label=label)
+        del sc
+    axs[0].axhline(0, color='k', lw=0.8)
+    _style(axs[0], 'largest real part of the eigenvalues [1/s]')
+    axs[0].legend(fontsize=8)
+    axs[1].axvline(0, color='k', lw=0.8)
+    axs[1].set_xlim(-40, 10)
+    _style(axs[1], 'Im(lambda)/2 pi [Hz]', 'Re(lambda) [1/s]')
+    axs[1].legend(fontsize=8, markerscale=3)
+    fig.suptitle(f'Linear stability of the centred equilibrium, {v_kmh[0]}-{v_kmh[1]} km/h')
+    return save(fig, out_dir, 'fig_wear_stages')
+
+
+def paper_figures(results: dict, P, out_dir: str, params=None) -> list:
+    from .study import TERM_NAMES, TERM_UNITS, TERMS, _series, make_model
+    files = []
+    models = {f'passive {w}': make_model(params, wear=w, bogie='passive')
+              for w in ('new', 'mid-worn', 'end-worn')}
+    models['active end-worn, zero gains'] = make_model(params, wear='end-worn', bogie='active')
+    files += wear_figure(models, out_dir)
+    files += fig7(results[('passive', 'end-worn', None, 0.0)], out_dir)
+    for term in TERMS:
+        gains, rs = _series(results, P, term)
+        files += term_figure(term, gains, rs, out_dir, TERM_UNITS[term], TERM_NAMES[term])
+    return files
