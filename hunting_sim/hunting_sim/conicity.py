@@ -12,7 +12,8 @@ Extrapolation beyond the last table point u_N (choice, documented in docs/physic
 linear continuation of lambda_e with the PCHIP end slope,
     lambda_e(u) = lambda_e(u_N) + lambda_e'(u_N) (u - u_N),  u > u_N,
 which keeps lambda_e (hence Delta_r) C1 across u_N. The default tables end at 12 mm, 4 mm past
-the flange clearance, where the flange force dominates; the end slopes are small (0.1-0.3 per mm).
+the flange clearance, where the flange force dominates; the end slopes are small
+(0.006-0.011 per mm).
 
 Delta_r is C1 at y = 0 as well: d Delta_r/dy = 2 lambda_e(|y|) + 2 lambda_e'(|y|) |y| is
 continuous because the second term vanishes at 0.
