@@ -4,7 +4,8 @@ At each speed of a grid the model is simulated at constant speed from the final 
 previous speed (a quasi-static ramp, up or down), in chunks of ``chunk`` seconds, until the
 peak amplitude of the chosen output over a chunk changes by less than ``rtol`` between two
 chunks (a steady cycle) or falls below ``zero_amp`` (decay to the equilibrium). The steady
-amplitude is the peak |output| over the last chunk, sampled at 1 kHz (peak error of a sampled 8 Hz sine < 3e-4).
+amplitude is the peak |output| over the last chunk, sampled at 1 kHz
+(peak error of a sampled 8 Hz sine < 3e-4).
 
 Integrators: ``'rk4'`` (default) is the project's fixed-step RK4 kernel
 (``hunting_sim.integrators.rk4_run``, step 1 ms with 4 sub-steps) - fast; ``'lsoda'`` is

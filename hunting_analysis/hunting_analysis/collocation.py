@@ -79,7 +79,7 @@ class Mesh:
         return (self.t[:-1, None] + self.h[:, None] * s[None, :]).ravel()
 
     @staticmethod
-    def uniform(n_int: int, m: int) -> 'Mesh':
+    def uniform(n_int: int, m: int) -> Mesh:
         return Mesh(np.linspace(0.0, 1.0, n_int + 1), m)
 
 

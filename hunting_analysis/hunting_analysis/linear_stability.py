@@ -110,7 +110,7 @@ def find_hopf(model, v_min: float, v_max: float, *, n_bracket: int = 16, xtol: f
     if g_prev >= 0:
         return HopfPoint(False, note=f'unstable already at the lowest speed {v_min:.4g} m/s',
                          evaluations=count[0])
-    for a, b in zip(vs[:-1], vs[1:]):
+    for a, b in zip(vs[:-1], vs[1:], strict=False):
         gb = g(b)
         if gb >= 0:
             V = brentq(g, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
@@ -131,7 +131,7 @@ def mode_shape(hp: HopfPoint, names=None) -> list:
     """Magnitude and phase (deg) of each state in the critical mode, reference state = 1."""
     names = names or [f'x{i}' for i in range(len(hp.q))]
     return [{'state': nm, 'magnitude': float(abs(c)), 'phase_deg': float(np.degrees(np.angle(c)))}
-            for nm, c in zip(names, hp.q)]
+            for nm, c in zip(names, hp.q, strict=False)]
 
 
 # ------------------------------------------------------------------ actuator delay / lag
@@ -149,7 +149,8 @@ def rank_one_gain_split(A_gain: np.ndarray, A_zero: np.ndarray, rtol: float = 1e
 def pade_coefficients(p: int):
     """Numerator and denominator (highest power first) of the (p, p) Pade of exp(-x)."""
     c = [math.factorial(2 * p - k) * math.factorial(p)
-         / (math.factorial(2 * p) * math.factorial(k) * math.factorial(p - k)) for k in range(p + 1)]
+         / (math.factorial(2 * p) * math.factorial(k) * math.factorial(p - k))
+         for k in range(p + 1)]
     num = np.array([c[k] * (-1) ** k for k in range(p + 1)])[::-1]
     den = np.array(c)[::-1]
     return num, den
@@ -200,7 +201,7 @@ def delayed_rightmost_root(A0: np.ndarray, u: np.ndarray, v: np.ndarray, tau: fl
     eye = np.eye(n)
     it = 0
     res = np.inf
-    for it in range(1, 60):
+    for it in range(1, 60):  # noqa: B007 (the count is reported)
         h = np.exp(-s * tau) / (1 + s * T_a)
         dh = h * (-tau - T_a / (1 + s * T_a))
         R = np.linalg.solve(s * eye - A0, np.column_stack([u, np.zeros(n)]))[:, 0]
@@ -236,7 +237,7 @@ def find_hopf_delayed(model_gain, model_zero, tau: float, T_a: float, v_min: flo
     vs = np.linspace(v_min, v_max, n_bracket)
     if g(vs[0]) >= 0:
         return {'found': False, 'note': 'unstable at the lowest speed'}
-    for a, b in zip(vs[:-1], vs[1:]):
+    for a, b in zip(vs[:-1], vs[1:], strict=False):
         if g(b) >= 0:
             V = brentq(g, a, b, xtol=xtol)
             r = root(V)

@@ -72,7 +72,7 @@ def branch_figure(result, out_dir: str, name: str, title: str = '') -> list:
     """2 x 2 figure of one branch: amplitude, frame acceleration, frequency, control force."""
     fig, axs = plt.subplots(2, 2, figsize=(11, 7.5))
     keys = ['amp_y_lead', 'acc_band', 'frequency', 'control_force']
-    for ax, key in zip(axs.ravel(), keys):
+    for ax, key in zip(axs.ravel(), keys, strict=False):
         lab, sc = QUANTITIES[key]
         plot_branch(ax, result.branch, key, color='C0', label='periodic orbits', scale=sc)
         if key == 'acc_band':
@@ -120,14 +120,14 @@ def term_figure(term: str, gains, results, out_dir: str, units: str, name: str) 
     fig, axs = plt.subplots(2, 2, figsize=(12, 8))
     keys = ['amp_y_lead', 'frequency', 'control_force', 'acc_band']
     cmap = plt.get_cmap('viridis')
-    for j, (g, r) in enumerate(zip(gains, results)):
+    for j, (g, r) in enumerate(zip(gains, results, strict=False)):
         col = cmap(j / max(len(gains) - 1, 1) * 0.9)
         lab = f'{term} = {g:.3g} {units}' + (f' (V_H {r.hopf["v_h_kmh"]:.0f} km/h)'
                                                if r.hopf.get('found') else '')
-        for ax, key in zip(axs.ravel(), keys):
+        for ax, key in zip(axs.ravel(), keys, strict=False):
             if r.branch is not None:
                 plot_branch(ax, r.branch, key, color=col, label=lab, scale=QUANTITIES[key][1])
-    for ax, key in zip(axs.ravel(), keys):
+    for ax, key in zip(axs.ravel(), keys, strict=False):
         _style(ax, QUANTITIES[key][0])
         if key == 'acc_band':
             ax.axhline(0.8, color='r', lw=1, label='0.8 g alarm')

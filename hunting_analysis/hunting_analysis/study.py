@@ -139,7 +139,7 @@ def outer_cycle_at(branch: Branch, V: float) -> dict | None:
     between the two branch points that bracket V), with its stability."""
     best = None
     pts = branch.points
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in zip(pts[:-1], pts[1:], strict=False):
         if (a.V - V) * (b.V - V) <= 0 and a.V != b.V:
             w = (V - a.V) / (b.V - a.V)
             vals = {k: (1 - w) * a.measures[k] + w * b.measures[k] for k in a.measures}
@@ -322,7 +322,7 @@ def check_trends(results: dict, P, v_cmp_kmh: float = 400.0, dv_after_kmh: float
     vn, vm = (results[('passive', w, None, 0.0)] for w in ('new', 'mid-worn'))
     vals = [vh(vn), vh(vm)]
     ok = all(v is None and 'stable up to' in r.hopf['note'] or (v is not None and v > 400)
-             for v, r in zip(vals, (vn, vm)))
+             for v, r in zip(vals, (vn, vm), strict=False))
     add(1, 'passive new and mid-worn: V_H well above 400 km/h', ok,
         f"new: {vn.hopf['note'] or vals[0]}, mid-worn: {vm.hopf['note'] or vals[1]} "
         f"(searched up to 700 km/h)")
