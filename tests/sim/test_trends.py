@@ -116,3 +116,74 @@ def test_nonlinear_terms_leave_vh_and_frequency_unchanged(gain_study, term):
     for v, vh, fh in gain_study[term]:
         assert vh == pytest.approx(v0, abs=1e-6) and fh == pytest.approx(f0, abs=1e-9), v
     print(f'\n{term}: V_H = {v0:.2f} km/h, f_H = {f0:.3f} Hz for every gain')
+
+
+@pytest.fixture(scope='module')
+def cycles_260():
+    """Brute-force limit cycles of the active end-worn bogie at 260 km/h (above its zero-gain
+    V_H ~ 192 km/h): 30 s from y = 3 mm, measured over [24, 29] s (first harmonic)."""
+    x0 = np.zeros(7)
+    x0[0] = 3e-3
+    cases = {'none': ControlGains()}
+    for term in ('k1', 'c1', 'k3', 'c3'):
+        for v in P.study_gains[term][1:]:
+            cases[f'{term}={v:g}'] = ControlGains(**{term: v})
+    out = {}
+    for name, g in cases.items():
+        r = simulate_closed_loop(HV3Model(P, END, 'active', g), ConstantSpeed(260.0), x0, 30.0,
+                                 record_every=2)
+        t, o = r.t, r.outputs
+        w = (t >= 24.0) & (t < 29.0)
+        f = dominant_frequency(t[w], o['y_lead'][w])
+        out[name] = {'A': first_harmonic_amplitude(t[w], o['y_lead'][w], f), 'f': f,
+                     'acc': first_harmonic_amplitude(t[w], o['frame_acc_sensor'][w], f) / G,
+                     'F': raw_peak(t[w], o['control_force'][w])}
+    print('\nactive end-worn bogie at 260 km/h, steady cycle (first harmonic)')
+    print('gains             y_lead [mm]  f [Hz]  frame acc [g]  peak control force [kN]')
+    for name, d in out.items():
+        print(f'{name:16s}  {d["A"] * 1e3:11.2f}  {d["f"]:6.2f}  {d["acc"]:13.2f}  '
+              f'{d["F"] / 1e3:10.1f}')
+    return out
+
+
+def _series(cyc, term, key):
+    return [cyc['none'][key]] + [cyc[f'{term}={v:g}'][key] for v in P.study_gains[term][1:]]
+
+
+def test_damping_lowers_cycle_amplitude_and_acceleration(cycles_260):
+    """model.md 4.4: damping lowers the limit-cycle amplitude and frame acceleration."""
+    assert np.all(np.diff(_series(cycles_260, 'c1', 'A')) < 0.0)
+    assert np.all(np.diff(_series(cycles_260, 'c1', 'acc')) < 0.0)
+
+
+def test_cubic_stiffness_strongly_reduces_amplitude(cycles_260):
+    """model.md 4.6: cubic stiffness reduces amplitude and frame acceleration strongly."""
+    A = _series(cycles_260, 'k3', 'A')
+    acc = _series(cycles_260, 'k3', 'acc')
+    assert np.all(np.diff(A) < 0.0) and A[-1] < 0.5 * A[0]
+    assert np.all(np.diff(acc) < 0.0) and acc[-1] < 0.5 * acc[0]
+
+
+def test_cubic_damping_lowers_frequency_not_amplitude(cycles_260):
+    """model.md 4.7: cubic damping: amplitude nearly unchanged, frequency reduced, control force
+    greatly increased, frame acceleration reduced."""
+    A = _series(cycles_260, 'c3', 'A')
+    assert max(abs(a / A[0] - 1.0) for a in A) < 0.1
+    assert np.all(np.diff(_series(cycles_260, 'c3', 'f')) < 0.0)
+    assert np.all(np.diff(_series(cycles_260, 'c3', 'F')) > 0.0)
+    assert np.all(np.diff(_series(cycles_260, 'c3', 'acc')) < 0.0)
+
+
+def test_deceleration_method_active_beats_passive():
+    """model.md 4.8 direction (HV3, not the full vehicle): deceleration runs from 400 km/h,
+    y_lead = 3 mm, 1 km/h/s; the active bogie with k1 + c1 + k3 (the paper's full-vehicle law)
+    keeps stable to a higher speed than the passive bogie, at a lower hunting frequency."""
+    from hunting_sim.closed_loop import deceleration_run
+    dp = deceleration_run(HV3Model(P, END))
+    da = deceleration_run(HV3Model(P, END, 'active', ControlGains(k1=6e6, c1=1e5, k3=1e12)))
+    print(f'\ndeceleration method, end-worn: passive {dp.critical_speed_kmh:.1f} km/h at '
+          f'{dp.frequency_hz:.2f} Hz -> active (k1=6e6, c1=1e5, k3=1e12) '
+          f'{da.critical_speed_kmh:.1f} km/h at {da.frequency_hz:.2f} Hz')
+    assert dp.found and da.found
+    assert da.critical_speed_kmh > dp.critical_speed_kmh
+    assert da.frequency_hz < dp.frequency_hz
