@@ -52,6 +52,7 @@ def _best(fn, repeat=3):
 
 
 def main() -> dict:
+    load0 = os.getloadavg()[0]
     t_import = time.perf_counter()
     P = load_params()
     con = Conicity.from_stage('end-worn', P)
@@ -117,7 +118,9 @@ def main() -> dict:
         'case': 'HV3 end-worn, active k1=6e6 c1=1e5 k3=1e12, 350 km/h, 10 s, 1 kHz controller, '
                 'RK4 4 sub-steps',
         'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
-                    'processor': platform.processor() or platform.machine()},
+                    'processor': platform.processor() or platform.machine(),
+                    'load average at start (1 min; > cpus means shared, slower figures)':
+                        round(load0, 2)},
         'warmup_s (import+compile or cache load)': round(t_warm, 3),
         'rhs_evals_per_s': {
             'numba kernel (hot path)': round(rhs_kernel),
