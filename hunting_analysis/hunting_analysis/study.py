@@ -11,8 +11,10 @@ API (all speeds in m/s inside, km/h in tables and plots):
 
 Per branch point (``OrbitPoint.measures``): ``amp_y_lead`` (peak |y_lead| over the orbit, m),
 ``amp_y`` (frame), ``acc_peak`` (raw peak of the frame lateral acceleration at the sensor over
-the leading axle, m/s^2), ``acc_band`` (peak of the same signal band-limited to 0.5-10 Hz,
-from the exact Fourier series of the orbit), ``acc_h1`` (first-harmonic amplitude),
+the leading axle, m/s^2), ``acc_band`` (peak of the same signal through the 0.5-10 Hz
+Butterworth band-pass of ``hunting_sim.signals``, in steady state: the orbit's Fourier series
+times the filter's zero-phase gain, so it equals what the alarm filter gives on a recording),
+``acc_h1`` (first-harmonic amplitude),
 ``acc_centre_peak``, ``control_force`` (peak |F_a|, N), ``flange_force`` (peak, N),
 ``frequency`` (1/T, Hz).
 """
@@ -29,6 +31,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from hunting_sim.signals import periodic_band_limited_peak
 
 from .continuation import Branch, continue_from_hopf
 from .hopf import classify_branch
@@ -75,14 +79,11 @@ def hv3_measures(model):
         n = samples.shape[1]
         acc = o['frame_acc_sensor']
         C = np.fft.rfft(acc)
-        freqs = np.arange(len(C)) / T
-        band = (freqs >= 0.5) & (freqs <= 10.0)
-        acc_band = np.fft.irfft(np.where(band, C, 0.0), n)
         return {
             'amp_y_lead': float(np.max(np.abs(o['y_lead']))),
             'amp_y': float(np.max(np.abs(o['y']))),
             'acc_peak': float(np.max(np.abs(acc))),
-            'acc_band': float(np.max(np.abs(acc_band))),
+            'acc_band': periodic_band_limited_peak(acc, T),
             'acc_h1': float(2 * np.abs(C[1]) / n),
             'acc_centre_peak': float(np.max(np.abs(o['frame_acc_centre']))),
             'control_force': float(np.max(np.abs(o['control_force']))),

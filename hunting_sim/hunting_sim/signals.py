@@ -8,10 +8,10 @@ flange impacts.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
+from scipy.signal import butter, sosfiltfilt, sosfreqz
 
-__all__ = ['dominant_frequency', 'first_harmonic_amplitude', 'bandpass', 'band_limited_peak',
-           'raw_peak']
+__all__ = ['dominant_frequency', 'first_harmonic_amplitude', 'bandpass', 'bandpass_gain',
+           'band_limited_peak', 'periodic_band_limited_peak', 'raw_peak']
 
 
 def dominant_frequency(t, x) -> float:
@@ -37,12 +37,38 @@ def first_harmonic_amplitude(t, x, f: float | None = None) -> float:
     return float(np.hypot(coef[0], coef[1]))
 
 
+def _bandpass_sos(fs: float, f_lo: float, f_hi: float, order: int) -> np.ndarray:
+    return butter(order, [f_lo, f_hi], btype='bandpass', fs=fs, output='sos')
+
+
 def bandpass(t, x, f_lo: float = 0.5, f_hi: float = 10.0, order: int = 4) -> np.ndarray:
     """Zero-phase Butterworth band-pass (railway practice: 0.5-10 Hz for the hunting alarm)."""
     t = np.asarray(t, dtype=float)
     fs = 1.0 / float(np.median(np.diff(t)))
-    sos = butter(order, [f_lo, f_hi], btype='bandpass', fs=fs, output='sos')
-    return sosfiltfilt(sos, np.asarray(x, dtype=float))
+    return sosfiltfilt(_bandpass_sos(fs, f_lo, f_hi, order), np.asarray(x, dtype=float))
+
+
+def bandpass_gain(freqs, fs: float, f_lo: float = 0.5, f_hi: float = 10.0, order: int = 4
+                  ) -> np.ndarray:
+    """Steady-state gain of ``bandpass`` at the frequencies ``freqs`` [Hz]: forward-backward
+    filtering squares the magnitude and cancels the phase, so the gain is |H(f)|^2."""
+    _, h = sosfreqz(_bandpass_sos(fs, f_lo, f_hi, order), worN=np.asarray(freqs, float), fs=fs)
+    return np.abs(h) ** 2
+
+
+def periodic_band_limited_peak(x, period: float, f_lo: float = 0.5, f_hi: float = 10.0,
+                               order: int = 4) -> float:
+    """Peak of ``bandpass`` applied in steady state to the periodic signal whose one period is
+    sampled uniformly in ``x`` (no end point): each Fourier harmonic is scaled by the filter's
+    zero-phase gain, so the value equals what the time-domain filter gives on a long record of
+    the same cycle. A hunting frequency near or above f_hi is attenuated as the filter does
+    (a sharp spectral cut would drop it to zero)."""
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    c = np.fft.rfft(x)
+    freqs = np.arange(c.size) / period
+    return float(np.max(np.abs(np.fft.irfft(c * bandpass_gain(freqs, n / period, f_lo, f_hi,
+                                                              order), n))))
 
 
 def band_limited_peak(t, x, f_lo: float = 0.5, f_hi: float = 10.0, t_from: float | None = None
