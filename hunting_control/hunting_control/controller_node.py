@@ -1,0 +1,169 @@
+"""Controller node: answers every VehicleState with an ActuatorCommand (docs/graph.md).
+
+    ros2 run hunting_control controller --ros-args --params-file config/controller.yaml
+    controller --ros-args -p k1:=2e6 -p c1:=1e5 -p use_sim_time:=true      # project venv
+
+A thin shell around ``hunting_control.control_law``: for each actuator i of the state message,
+
+    force[i] = control_force(gains, actuator_stroke[i], actuator_stroke_rate[i])
+
+(the same function the offline closed loop calls, so a lockstep run reproduces it bit for bit);
+``seq`` is copied from the state; the header stamp is the state's stamp under sim time (the
+clock the simulator publishes is at that instant when the state goes out), the node's clock
+otherwise.
+
+Parameters: k1 [N/m], c1 [N s/m], k2 [N/m^2], k3 [N/m^3], c3 [N s^3/m^3] (SI; any real finite
+number, negative values allowed: a negative stiffness or damping is a legitimate experiment;
+the simulator's command limit and saturation bound the force), mode 'active' | 'passive'
+(passive: zero force on every actuator, still answering every state so lockstep keeps going).
+All can change while running; a change is validated in the parameter callback (a non-finite or
+non-numeric gain or an unknown mode is refused with a reason and the old value kept) and takes
+effect on the next command.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from hunting_control.control_law import ControlGains, control_force
+from hunting_msgs.msg import ActuatorCommand, VehicleState
+
+__all__ = ['ControllerNode', 'CONTROL_QOS', 'main', 'validate_gain', 'validate_mode']
+
+# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 100. Depth 100 = 0.1 s of
+# 1 kHz traffic: enough for a recorder or a controller hiccup to lose nothing, bounded memory.
+CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                         reliability=ReliabilityPolicy.RELIABLE)
+
+GAIN_NAMES = ('k1', 'c1', 'k2', 'k3', 'c3')
+GAIN_UNITS = {'k1': 'N/m', 'c1': 'N s/m', 'k2': 'N/m^2', 'k3': 'N/m^3', 'c3': 'N s^3/m^3'}
+MODES = ('active', 'passive')
+
+
+def validate_gain(name: str, value) -> str:
+    """'' when ``value`` is acceptable for gain ``name``, else the reason it is refused."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f'{name}: must be a real number ({GAIN_UNITS[name]}), got {value!r}'
+    if not math.isfinite(float(value)):
+        return f'{name}: must be finite, got {value!r}'
+    return ''
+
+
+def validate_mode(value) -> str:
+    if value not in MODES:
+        return f"mode: must be 'active' or 'passive', got {value!r}"
+    return ''
+
+
+class ControllerNode(Node):
+    """The stroke-feedback controller of model.md on the messages of hunting_msgs."""
+
+    def __init__(self, node_name: str = 'controller', **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._values = {n: 0.0 for n in GAIN_NAMES}
+        self._mode = 'active'
+        self.gains = ControlGains()
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        for n in GAIN_NAMES:
+            self.declare_parameter(n, 0.0, ParameterDescriptor(
+                description=f'control gain {n} [{GAIN_UNITS[n]}]', dynamic_typing=True))
+        self.declare_parameter('mode', 'active', ParameterDescriptor(
+            description="'active' (control law) or 'passive' (zero force)"))
+        self.commands_sent = 0
+        self.states_received = 0
+        self._pub = self.create_publisher(ActuatorCommand, 'actuator_command', CONTROL_QOS)
+        self._sub = self.create_subscription(VehicleState, 'vehicle_state', self._on_state,
+                                             CONTROL_QOS)
+        self.get_logger().info(f'controller ready: mode={self._mode} gains={self.gains}')
+
+    # --- parameters -----------------------------------------------------------------------------
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        values = dict(self._values)
+        mode = self._mode
+        sim_time = self._sim_time
+        for p in params:
+            if p.name in GAIN_NAMES:
+                reason = validate_gain(p.name, p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+                values[p.name] = float(p.value)
+            elif p.name == 'mode':
+                reason = validate_mode(p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+                mode = p.value
+            elif p.name == 'use_sim_time':
+                sim_time = p.value is True
+        try:
+            gains = ControlGains(**values)
+        except ValueError as exc:  # pragma: no cover - validate_gain already refuses these
+            return SetParametersResult(successful=False, reason=str(exc))
+        # one reference swap: the next state callback sees the new law as a whole
+        self._values, self._mode, self.gains = values, mode, gains
+        self._sim_time = sim_time
+        return SetParametersResult(successful=True)
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    # --- the loop -------------------------------------------------------------------------------
+    def compute(self, stroke, stroke_rate) -> np.ndarray:
+        """Force per actuator [N] for the given strokes [m] and stroke rates [m/s]."""
+        s = np.asarray(stroke, dtype=np.float64)
+        sd = np.asarray(stroke_rate, dtype=np.float64)
+        if self._mode == 'passive':
+            return np.zeros(s.shape)
+        return np.asarray(control_force(self.gains, s, sd), dtype=np.float64).reshape(s.shape)
+
+    def _on_state(self, msg: VehicleState) -> None:
+        self.states_received += 1
+        cmd = ActuatorCommand()
+        cmd.seq = msg.seq
+        if self._sim_time:
+            cmd.header.stamp = msg.header.stamp
+        else:
+            cmd.header.stamp = self.get_clock().now().to_msg()
+        cmd.header.frame_id = msg.header.frame_id
+        cmd.force = self.compute(msg.actuator_stroke, msg.actuator_stroke_rate).tolist()
+        self._pub.publish(cmd)
+        self.commands_sent += 1
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    rc = 0
+    try:
+        node = ControllerNode()
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+        executor.add_node(node)
+        # spin_once in a loop, not executor.spin(): in this rclpy build EventsExecutor.spin()
+        # busy-waits at 100 % CPU and ignores SIGINT (docs/graph.md, 'Executors').
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as exc:  # a bad initial parameter: say why, exit non-zero
+        print(f'controller: {exc}', file=sys.stderr)
+        rc = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return rc
+
+
+if __name__ == '__main__':
+    sys.exit(main())
