@@ -1,0 +1,185 @@
+"""Shared helpers of the node-graph tests (no tests here): an rclpy context, a recorder node,
+a scripted fake controller, node processes, and the offline reference run."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from hunting_msgs.msg import ActuatorCommand, VehicleState
+
+QOS = 100
+
+
+@contextlib.contextmanager
+def ros_context():
+    """A fresh rclpy context (its own DDS participant set) for one test."""
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        yield ctx
+    finally:
+        ctx.try_shutdown()
+
+
+def params(**kw) -> list[Parameter]:
+    return [Parameter(k, value=v) for k, v in kw.items()]
+
+
+def executor_with(ctx, *nodes):
+    ex = EventsExecutor(context=ctx)
+    for n in nodes:
+        ex.add_node(n)
+    return ex
+
+
+def spin_until(ex, cond, timeout: float) -> bool:
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        if cond():
+            return True
+        ex.spin_once(timeout_sec=0.02)
+    return cond()
+
+
+class Recorder(Node):
+    """Keeps every VehicleState and ActuatorCommand it hears (as numbers)."""
+
+    def __init__(self, context, name: str = 'test_recorder'):
+        super().__init__(name, context=context)
+        self.states: list[tuple] = []
+        self.commands: dict[int, list[float]] = {}
+        self.command_order: list[int] = []
+        self.create_subscription(VehicleState, 'vehicle_state', self._on_state, QOS)
+        self.create_subscription(ActuatorCommand, 'actuator_command', self._on_cmd, QOS)
+
+    def _on_state(self, m: VehicleState) -> None:
+        b = m.bogies[0]
+        f = list(m.actuator_force)
+        self.states.append((m.seq, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.speed,
+                            b.frame_yaw, b.frame_yaw_rate, b.wheelset_lateral[0],
+                            b.wheelset_lateral[1], f[0] if f else 0.0, float(m.fallback),
+                            time.perf_counter()))
+
+    def _on_cmd(self, m: ActuatorCommand) -> None:
+        self.commands[m.seq] = list(m.force)
+        self.command_order.append(m.seq)
+
+    def array(self) -> dict[str, np.ndarray]:
+        a = np.array(self.states, dtype=float).reshape(-1, 10)
+        keys = ('seq', 't', 'speed', 'psi', 'psi_rate', 'y_lead', 'y_trail', 'force', 'fallback',
+                'arrival')
+        return {k: a[:, i] for i, k in enumerate(keys)}
+
+
+class ScriptedController(Node):
+    """Answers state k with ``script(k, msg)`` -> list of forces, or None for no answer."""
+
+    def __init__(self, context, script, name: str = 'scripted_controller'):
+        super().__init__(name, context=context)
+        self.script = script
+        self.pub = self.create_publisher(ActuatorCommand, 'actuator_command', QOS)
+        self.create_subscription(VehicleState, 'vehicle_state', self._on_state, QOS)
+
+    def _on_state(self, m: VehicleState) -> None:
+        forces = self.script(m.seq, m)
+        if forces is None:
+            return
+        c = ActuatorCommand(seq=m.seq, force=[float(f) for f in forces])
+        c.header.stamp = m.header.stamp
+        self.pub.publish(c)
+
+
+def _exe(name: str, module: str) -> list[str]:
+    path = shutil.which(name)
+    return [path] if path else [sys.executable, '-m', module]
+
+
+def start_node(kind: str, env: dict, log: Path, **ros_params) -> subprocess.Popen:
+    """Start the 'simulator' or 'controller' console script with -p name:=value overrides."""
+    module = {'simulator': 'hunting_sim.simulator_node',
+              'controller': 'hunting_control.controller_node'}[kind]
+    args = _exe(kind, module) + ['--ros-args']
+    for k, v in ros_params.items():
+        if k == 'params_file_ros':
+            args += ['--params-file', str(v)]
+            continue
+        if isinstance(v, bool):
+            v = 'true' if v else 'false'
+        args += ['-p', f'{k}:={v}']
+    fh = open(log, 'w')  # noqa: SIM115 - closed with the process by the caller's stop()
+    return subprocess.Popen(args, env=env, stdout=fh, stderr=subprocess.STDOUT)
+
+
+def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(2)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def read_report(path: Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def offline_run(*, wear='end-worn', bogie='active', gains=None, profile=None, duration_s=1.0,
+                rate_hz=1000.0, substeps=4, y_lead_mm=3.0, tau=0.0, T_a=0.0, F_max=50000.0):
+    """The offline closed loop (hunting_sim.closed_loop) of a simulator configuration, built
+    from the physics API directly (not through the node's own builder)."""
+    from hunting_control.control_law import ControlGains
+    from hunting_sim.actuator import ActuatorModel
+    from hunting_sim.closed_loop import simulate_closed_loop
+    from hunting_sim.conicity import Conicity
+    from hunting_sim.hv3 import HV3Model
+    from hunting_sim.params import load_params
+
+    p = load_params(None)
+    g = ControlGains(**(gains or {}))
+    model = HV3Model(p, Conicity.from_stage(wear, p), bogie,
+                     g if bogie == 'active' else None)
+    x0 = np.zeros(7)
+    x0[0] = y_lead_mm * 1e-3
+    act = ActuatorModel(tau, T_a, F_max, n_actuators=2, dt_hint=1.0 / rate_hz) \
+        if bogie == 'active' else None
+    return simulate_closed_loop(model, profile, x0, duration_s, controller_rate=rate_hz,
+                                gains=g if bogie == 'active' else None, actuator=act,
+                                substeps=substeps)
+
+
+def max_rel_diff(a, b) -> float:
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    scale = np.max(np.abs(b))
+    return float(np.max(np.abs(a - b)) / scale) if scale > 0 else float(np.max(np.abs(a - b)))
+
+
+def compare_with_offline(rec: dict, res, n_steps: int) -> dict[str, float]:
+    """Max relative difference per signal between recorded states 0..n_steps and the offline
+    SimResult (state-derived signals: they do not depend on when outputs are evaluated)."""
+    seq = rec['seq'].astype(int)
+    assert seq.tolist() == list(range(n_steps + 1)), 'states missing or out of order'
+    o = res.outputs
+    return {
+        't': max_rel_diff(rec['t'], res.t[:n_steps + 1]),
+        'speed': max_rel_diff(rec['speed'], res.speed[:n_steps + 1]),
+        'psi': max_rel_diff(rec['psi'], o['psi'][:n_steps + 1]),
+        'psi_rate': max_rel_diff(rec['psi_rate'], o['psi_rate'][:n_steps + 1]),
+        'y_lead': max_rel_diff(rec['y_lead'], o['y_lead'][:n_steps + 1]),
+        'y_trail': max_rel_diff(rec['y_trail'], o['y_trail'][:n_steps + 1]),
+    }
