@@ -1,0 +1,80 @@
+"""Lockstep over real DDS between processes reproduces the offline closed-loop simulation.
+
+The simulator and the controller run as their console scripts (separate processes) with the
+shipped YAML parameter files; this test process records every VehicleState and ActuatorCommand
+(the simulator waits for 2 subscribers: controller and recorder). The offline reference is
+``hunting_sim.closed_loop.simulate_closed_loop`` of the same configuration (same 1 kHz discrete
+loop, 2 ms transport delay, 5 ms lag, 40 kN saturation). Required: 1e-9 relative on every
+recorded signal ("the graph adds nothing but transport"); measured: 0 (bit for bit).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_nodes_support import (
+    Recorder,
+    compare_with_offline,
+    executor_with,
+    max_rel_diff,
+    offline_run,
+    read_report,
+    ros_context,
+    spin_until,
+    start_node,
+    stop,
+)
+
+import hunting_control
+import hunting_sim
+from hunting_sim.speed_profile import DecelerationProfile
+
+pytestmark = pytest.mark.ros
+
+SIM_CONFIG = Path(hunting_sim.__file__).parent / 'config'
+CTL_CONFIG = Path(hunting_control.__file__).parent / 'config'
+GAINS = {'k1': 4.0e6, 'c1': 1.0e5, 'k3': 1.0e12}  # = config/paper-cubic.yaml
+
+
+def test_lockstep_processes_reproduce_offline(tmp_path, ros_env):
+    n = 2000
+    report = tmp_path / 'report.json'
+    with ros_context() as ctx:
+        rec = Recorder(ctx)
+        ex = executor_with(ctx, rec)
+        ctl = start_node('controller', ros_env, tmp_path / 'controller.log',
+                         params_file_ros=CTL_CONFIG / 'paper-cubic.yaml')
+        sim = start_node('simulator', ros_env, tmp_path / 'simulator.log',
+                         params_file_ros=SIM_CONFIG / 'deceleration-lockstep.yaml',
+                         duration_s=n / 1000.0, report_file=str(report))
+        try:
+            t0 = time.monotonic()
+            while sim.poll() is None and time.monotonic() - t0 < 60.0:
+                ex.spin_once(timeout_sec=0.05)
+            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
+            sim_rc = sim.wait(timeout=5.0)
+        finally:
+            stop(sim)
+            ctl_rc = stop(ctl)
+        rec.destroy_node()
+    print((tmp_path / 'simulator.log').read_text()[-1500:])
+    assert sim_rc == 0, 'simulator must exit 0 at the end of the run'
+    assert ctl_rc == 0, 'controller must exit 0 on SIGINT'
+    r = read_report(report)
+    assert r['config']['profile'] == 'deceleration' and r['config']['actuator_delay_s'] == 0.002
+    assert r['guard']['accepted'] == n and r['guard']['fallback_steps'] == 0
+    res = offline_run(gains=GAINS, profile=DecelerationProfile(400.0, 1.0, 200.0),
+                      duration_s=n / 1000.0, tau=0.002, T_a=0.005, F_max=40000.0)
+    a = rec.array()
+    diffs = compare_with_offline(a, res, n)
+    cmd = np.array([rec.commands[k][0] for k in range(n)])
+    diffs['command'] = max_rel_diff(cmd, res.command_issued[:n])
+    diffs['actuator_force'] = max_rel_diff(a['force'], res.x[7, :n + 1])
+    print(f'\nlockstep processes vs offline, max relative difference: {diffs}; '
+          f'{r["loop_rate_hz"]:.0f} steps/s, round trip p50 '
+          f'{1e3 * r["round_trip_s"]["p50"]:.3f} ms')
+    assert max(diffs.values()) <= 1e-9
+    assert np.all(a['fallback'] == 0.0)
