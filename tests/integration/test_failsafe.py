@@ -1,0 +1,163 @@
+"""Fail-safe over real DDS: bad commands never reach the plant, a lost controller means
+fallback to the passive damper, and the run always continues.
+
+* in-process lockstep with a scripted controller: non-finite, out-of-range and wrong-size
+  commands are rejected and counted exactly, the actuators fall back to the replaced yaw
+  damper's characteristic on the stroke rate for exactly those steps, and recover;
+* in-process lockstep: missing answers time out, each counted, fallback, the run continues and
+  lockstep resumes when the controller answers again;
+* separate processes in real time: SIGKILL the controller mid-run; the fallback engages within
+  the watchdog limit, the simulator runs to the end and exits 0.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+
+import numpy as np
+import pytest
+from test_nodes_support import (
+    Recorder,
+    ScriptedController,
+    executor_with,
+    params,
+    read_report,
+    ros_context,
+    spin_until,
+    start_node,
+    stop,
+)
+
+from hunting_control.control_law import ControlGains, control_force
+from hunting_sim.command_guard import passive_damper_force
+from hunting_sim.params import load_params
+from hunting_sim.simulator_node import SimulatorNode
+
+pytestmark = pytest.mark.ros
+
+LAW = ControlGains(k1=2.0e6, c1=5.0e4)
+F_MAX = 30000.0
+
+
+def law(k, m):
+    return control_force(LAW, np.array(m.actuator_stroke), np.array(m.actuator_stroke_rate))
+
+
+def bad_script(k, m):
+    if 100 <= k < 130:
+        return [math.nan, 0.0]
+    if 200 <= k < 220:
+        return [1.0e9, -1.0e9]
+    if 300 <= k < 310:
+        return [1.0, 2.0, 3.0]
+    if k == 350:
+        return [math.inf, -math.inf]
+    return law(k, m)
+
+
+def run_scripted(script, n, **sim_params):
+    with ros_context() as ctx:
+        sim = SimulatorNode(context=ctx, parameter_overrides=params(
+            speed_kmh=380.0, duration_s=n / 1000.0, wait_for_subscribers=2,
+            actuator_force_max_n=F_MAX, command_limit_n=1.0e6, **sim_params))
+        ctl = ScriptedController(ctx, script)
+        rec = Recorder(ctx)
+        ex = executor_with(ctx, sim, ctl, rec)
+        t0 = time.perf_counter()
+        sim.run(ex)
+        elapsed = time.perf_counter() - t0
+        spin_until(ex, lambda: len(rec.states) >= n + 1, 5.0)
+        out = (sim.report(), rec.array(), sim.k, elapsed)
+        for node in (rec, ctl, sim):
+            node.destroy_node()
+    return out
+
+
+def test_non_finite_and_out_of_range_commands_are_rejected():
+    n = 500
+    rep, a, k_end, _ = run_scripted(bad_script, n)
+    g = rep['guard']
+    assert k_end == n
+    assert g['rejected']['non_finite'] == 31
+    assert g['rejected']['out_of_range'] == 20
+    assert g['rejected']['wrong_size'] == 10
+    assert g['fallback_entries'] == 4
+    assert g['fallback_steps'] == 31 + 20 + 10
+    bad = set(range(100, 130)) | set(range(200, 220)) | set(range(300, 310)) | {350}
+    # state k+1 carries the flag of step k; the plant only ever saw finite, bounded forces
+    flagged = {int(s) - 1 for s, f in zip(a['seq'], a['fallback'], strict=True) if f}
+    assert flagged == bad
+    assert np.all(np.isfinite(a['force'])) and np.max(np.abs(a['force'])) <= F_MAX
+    # in fallback the actuator force is the passive damper law on the stroke rate
+    d = load_params(None).yaw_damper
+    for k in sorted(bad)[:5] + [205, 305, 350]:
+        sd = d.b_d * a['psi_rate'][k]
+        expect = passive_damper_force(sd, d.c_y1, d.c_y2, d.v_y0, d.h_y)
+        assert a['force'][k + 1] == pytest.approx(float(np.clip(expect, -F_MAX, F_MAX)),
+                                                  rel=1e-12)
+    # and outside it the controller's command again
+    k = 140
+    s = d.b_d * a['psi'][k]
+    assert a['force'][k + 1] == pytest.approx(
+        float(control_force(LAW, s, d.b_d * a['psi_rate'][k])), rel=1e-12)
+
+
+def test_lockstep_timeout_falls_back_and_the_run_continues():
+    n = 400
+
+    def script(k, m):
+        return None if 150 <= k < 250 else law(k, m)
+
+    rep, a, k_end, elapsed = run_scripted(script, n, lockstep_timeout_s=0.05)
+    g = rep['guard']
+    assert k_end == n and a['seq'].astype(int).tolist() == list(range(n + 1))
+    assert g['timeouts'] == 100 and g['fallback_steps'] == 100 and g['fallback_entries'] == 1
+    assert g['accepted'] == n - 100
+    flagged = [int(s) - 1 for s, f in zip(a['seq'], a['fallback'], strict=True) if f]
+    assert flagged == list(range(150, 250))
+    # one full timeout, then short probes: the lost controller does not stall the run
+    assert elapsed < 0.05 + 100 * 0.004 + 3.0
+
+
+def test_killed_controller_triggers_fallback_within_watchdog(tmp_path, ros_env):
+    n, watchdog = 3000, 0.01
+    report = tmp_path / 'report.json'
+    with ros_context() as ctx:
+        rec = Recorder(ctx)
+        ex = executor_with(ctx, rec)
+        ctl = start_node('controller', ros_env, tmp_path / 'controller.log', k1=2.0e6,
+                         c1=5.0e4)
+        sim = start_node('simulator', ros_env, tmp_path / 'simulator.log',
+                         clock_mode='realtime', duration_s=n / 1000.0, speed_kmh=380.0,
+                         watchdog_s=watchdog, wait_for_subscribers=2, report_file=str(report))
+        try:
+            assert spin_until(ex, lambda: len(rec.states) > 1000, 30.0), 'run did not start'
+            ctl.send_signal(signal.SIGKILL)
+            ctl.wait(timeout=5.0)
+            t0 = time.monotonic()
+            while sim.poll() is None and time.monotonic() - t0 < 30.0:
+                ex.spin_once(timeout_sec=0.05)
+            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
+            sim_rc = sim.wait(timeout=5.0)
+        finally:
+            stop(sim)
+            stop(ctl)
+        rec.destroy_node()
+    print((tmp_path / 'simulator.log').read_text()[-1200:])
+    assert sim_rc == 0
+    a = rec.array()
+    assert a['seq'].astype(int).tolist() == list(range(n + 1)), 'the run must continue'
+    last_cmd = max(rec.commands)
+    flagged = a['seq'][a['fallback'] > 0].astype(int)
+    first = int(flagged[flagged > last_cmd].min())
+    # fallback decided at step first - 1; state last_cmd went out at ~last_cmd * dt
+    delay = (first - 1 - last_cmd) * 1e-3
+    print(f'\nlast command answered state {last_cmd}; fallback from step {first - 1}: '
+          f'{1e3 * delay:.1f} ms after it (watchdog {1e3 * watchdog:g} ms)')
+    assert delay <= watchdog + 1e-3
+    assert np.all(a['fallback'][a['seq'] > first] > 0), 'stays in fallback: nobody answers'
+    r = read_report(report)
+    assert r['fallback'] and r['fallback_reason'] == 'stale'
+    assert r['guard']['fallback_entries'] >= 1
