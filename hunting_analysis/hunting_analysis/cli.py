@@ -15,6 +15,7 @@ import sys
 
 SUBCOMMAND_MODULES = [
     'hunting_analysis.study',  # hopf, branch, study
+    'hunting_analysis.bag_cli',  # bag info|analyse|plot|repair
 ]
 
 

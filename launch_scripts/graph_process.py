@@ -1,0 +1,405 @@
+"""Process orchestration for the launch scripts: the plain-Python stand-in for ``ros2 launch``.
+
+One run = recorder + controller + simulator, each its own process with ROS arguments built from
+the YAML files in ``launch_scripts/config`` (the same files the ROS 2 launch files in
+``launch_scripts/launch`` read, so the two cannot drift):
+
+1. start the recorder; wait for ``recorder: ready``;
+2. start the controller; wait for its ``controller ready`` log line and for the recorder to
+   report ``subscribed /actuator_command`` (so command seq 0 is recorded);
+3. start the simulator with ``wait_for_subscribers`` = 2 (controller + recorder on
+   vehicle_state): its step 0 goes out only once both are subscribed;
+4. wait for the simulator to exit at the end of its profile (``exit_on_end``);
+5. SIGINT the controller and the recorder, wait, check every exit code (all must be 0);
+6. check the recorder's counts against the simulator's own (seq 0..n_steps, no gap).
+
+Every process writes its output to ``<run dir>/logs/<name>.log``. No rclpy import here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+HERE = Path(__file__).resolve().parent
+CONFIG_DIR = HERE / "config"
+
+# executable -> (ROS package, python module with main) ; the console scripts of setup.py
+EXECUTABLES = {
+    "simulator": ("hunting_sim", "hunting_sim.simulator_node"),
+    "controller": ("hunting_control", "hunting_control.controller_node"),
+    "recorder": ("hunting_analysis", "hunting_analysis.recorder_node"),
+}
+
+
+class LaunchError(RuntimeError):
+    """A process failed to start, get ready, finish or exit cleanly."""
+
+
+# ---------------------------------------------------------------------------------------------
+# configuration
+
+
+def config_path(name: str | os.PathLike) -> Path:
+    """A config file by name (``launch_scripts/config/<name>``) or by path."""
+    p = Path(name)
+    if p.is_file():
+        return p.resolve()
+    q = CONFIG_DIR / p
+    if q.is_file():
+        return q
+    raise FileNotFoundError(f"config file {name} (looked in {CONFIG_DIR} too)")
+
+
+def load_yaml(path: str | os.PathLike) -> dict:
+    return yaml.safe_load(Path(path).read_text()) or {}
+
+
+def node_parameters(files: list[Path], node: str) -> dict[str, Any]:
+    """The ros__parameters of ``node`` merged over the params files in order."""
+    out: dict[str, Any] = {}
+    for f in files:
+        doc = load_yaml(f)
+        for key in (node, "/" + node, "/**"):
+            out.update((doc.get(key) or {}).get("ros__parameters", {}) or {})
+    return out
+
+
+def format_param(value: Any) -> str:
+    """A value for ``-p name:=value`` (YAML syntax, as rcl parses it)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def ros_args(params_files: list[Path], overrides: dict[str, Any] | None = None) -> list[str]:
+    args = ["--ros-args"]
+    for f in params_files:
+        args += ["--params-file", str(f)]
+    for k, v in (overrides or {}).items():
+        args += ["-p", f"{k}:={format_param(v)}"]
+    return args
+
+
+def recorder_arguments(cfg: dict[str, Any]) -> list[str]:
+    """CLI arguments of the recorder from launch_scripts/config/recorder.yaml (the recorder is
+    configured by options, not ROS parameters; the launch files call this function too)."""
+    args: list[str] = []
+    topics = cfg.get("topics") or []
+    if topics:
+        args += ["--topics", *topics]
+    if cfg.get("exclude"):
+        args += ["--exclude", str(cfg["exclude"])]
+    for key in ("chunk_size", "flush_interval", "compression", "expect_seq_from", "depth",
+                "executor"):
+        if cfg.get(key) is not None:
+            args += ["--" + key.replace("_", "-"), str(cfg[key])]
+    return args
+
+
+def executable(name: str) -> list[str]:
+    """The console script next to this Python (the venv), else ``python -m module``."""
+    exe = shutil.which(name, path=str(Path(sys.executable).parent)) or shutil.which(name)
+    return [exe] if exe else [sys.executable, "-m", EXECUTABLES[name][1]]
+
+
+# ---------------------------------------------------------------------------------------------
+# DDS domains
+
+_DOMAIN_LOCKS: list = []
+
+
+def claim_domain_ids(n: int, preferred: int | None = None) -> list[int]:
+    """n ROS domain ids no other run or test session on this machine uses right now.
+
+    Same convention as tests/conftest.py: an exclusive flock on
+    ``$TMPDIR/hunting-dds-domain-<id>.lock`` per id, held until this process exits. Inside a
+    test session (HUNTING_TEST_DOMAIN_ID set) its own domain is used as it is, for every run.
+    """
+    import fcntl
+    import tempfile
+
+    fixed = os.environ.get("HUNTING_TEST_DOMAIN_ID")
+    if fixed is not None:
+        return [int(fixed)] * n
+    start = preferred if preferred is not None else int(os.environ.get("ROS_DOMAIN_ID", 42))
+    candidates = [start + i for i in range(0, 100)]
+    ids: list[int] = []
+    for d in candidates:
+        d = d % 101  # Fast DDS ports limit ids to 0..101 (0..232 on Linux with default ports)
+        if d in ids:
+            continue
+        fh = open(Path(tempfile.gettempdir()) / f"hunting-dds-domain-{d}.lock", "w")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        _DOMAIN_LOCKS.append(fh)
+        ids.append(d)
+        if len(ids) == n:
+            return ids
+    raise LaunchError(f"no {n} free ROS domain ids from {start}")
+
+
+# ---------------------------------------------------------------------------------------------
+# processes
+
+
+class Proc:
+    """A child process with its output teed to a log file and kept for readiness checks."""
+
+    def __init__(self, name: str, cmd: list[str], log_path: Path, env: dict[str, str]):
+        self.name, self.cmd, self.log_path = name, cmd, log_path
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = log_path.open("w")
+        self._log.write("$ " + " ".join(cmd) + "\n")
+        self._log.flush()
+        self.lines: list[str] = []
+        self._lock = threading.Lock()
+        self.popen = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE,
+                                      stderr=subprocess.STDOUT, text=True, bufsize=1)
+        self._thread = threading.Thread(target=self._pump, daemon=True)
+        self._thread.start()
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def _pump(self) -> None:
+        for line in self.popen.stdout:
+            with self._lock:
+                self.lines.append(line.rstrip("\n"))
+            self._log.write(line)
+            self._log.flush()
+
+    def find(self, text: str) -> str | None:
+        with self._lock:
+            return next((x for x in self.lines if text in x), None)
+
+    def wait_for(self, text: str, timeout: float) -> str:
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            line = self.find(text)
+            if line is not None:
+                return line
+            if self.popen.poll() is not None:
+                self._thread.join(timeout=2)
+                line = self.find(text)
+                if line is not None:
+                    return line
+                raise LaunchError(f"{self.name} exited with code {self.popen.returncode} "
+                                  f"before '{text}' (log: {self.log_path})\n" + self.tail())
+            time.sleep(0.02)
+        raise LaunchError(f"{self.name}: no '{text}' within {timeout:g} s (log: "
+                          f"{self.log_path})\n" + self.tail())
+
+    def tail(self, n: int = 15) -> str:
+        with self._lock:
+            return "\n".join("    " + x for x in self.lines[-n:])
+
+    def wait(self, timeout: float | None) -> int:
+        rc = self.popen.wait(timeout=timeout)
+        self._thread.join(timeout=5)
+        self._log.close()
+        return rc
+
+    def interrupt(self, sig: int = signal.SIGINT) -> None:
+        if self.popen.poll() is None:
+            self.popen.send_signal(sig)
+
+    def stop(self, timeout: float = 20.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL if it does not exit. Returns the exit code."""
+        for sig, wait_s in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0),
+                            (signal.SIGKILL, 5.0)):
+            if self.popen.poll() is not None:
+                break
+            self.popen.send_signal(sig)
+            try:
+                self.popen.wait(timeout=wait_s)
+            except subprocess.TimeoutExpired:
+                continue
+        return self.wait(timeout=5)
+
+
+# ---------------------------------------------------------------------------------------------
+# one run
+
+
+@dataclass
+class RunSpec:
+    """What to start: the params files (later ones override earlier ones) and overrides."""
+
+    name: str
+    out_dir: Path
+    simulator_files: list[str]
+    controller_files: list[str]
+    recorder_file: str = "recorder.yaml"
+    simulator_overrides: dict[str, Any] = field(default_factory=dict)
+    controller_overrides: dict[str, Any] = field(default_factory=dict)
+    env: dict[str, str] | None = None
+    ready_timeout_s: float = 60.0
+    run_timeout_s: float | None = None   # default: from the profile length
+
+    @property
+    def bag_dir(self) -> Path:
+        return self.out_dir / f"{self.name}_bag"
+
+
+@dataclass
+class RunResult:
+    name: str
+    out_dir: Path
+    bag_dir: Path
+    exit_codes: dict[str, int]
+    wall_s: float
+    recorder_summary: dict
+    simulator_report: dict
+    simulator_params: dict
+    controller_params: dict
+    problems: list[str]
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "out_dir": str(self.out_dir), "bag": str(self.bag_dir),
+                "exit_codes": self.exit_codes, "wall_s": round(self.wall_s, 2),
+                "problems": self.problems, "simulator_params": self.simulator_params,
+                "controller_params": self.controller_params,
+                "recorder_summary": self.recorder_summary}
+
+
+def _expected_duration(params: dict) -> float | None:
+    if params.get("duration_s"):
+        return float(params["duration_s"])
+    prof = params.get("profile", "constant")
+    if prof == "deceleration":
+        return (float(params.get("decel_start_kmh", 400.0)) -
+                float(params.get("decel_end_kmh", 200.0))) / float(
+                    params.get("decel_rate_kmh_per_s", 1.0))
+    if prof == "ramp":
+        return float(params.get("ramp_duration_s", 60.0))
+    return None
+
+
+def check_counts(summary: dict, report: dict) -> list[str]:
+    """Recorder counts against what the simulator published (seq 0..step) and the answers."""
+    problems = []
+    topics = summary.get("topics", {})
+    vs = topics.get("/vehicle_state", {}).get("seq")
+    n_steps = report.get("step")
+    if vs is None or not vs.get("received"):
+        return ["recorder got no vehicle_state"]
+    if n_steps is not None:
+        if vs["first_seq"] != 0 or vs["last_seq"] != n_steps or vs["missing"] != 0 or \
+                vs["received"] != n_steps + 1:
+            problems.append(f"vehicle_state: recorded {vs['received']} (seq {vs['first_seq']}"
+                            f"..{vs['last_seq']}, {vs['missing']} missing), the simulator "
+                            f"published seq 0..{n_steps} ({n_steps + 1})")
+    ac = topics.get("/actuator_command", {}).get("seq")
+    if ac is not None and ac.get("received") and ac["missing"]:
+        problems.append(f"actuator_command: {ac['missing']} missing in seq "
+                        f"{ac['first_seq']}..{ac['last_seq']} (gaps {ac['gaps'][:5]})")
+    return problems
+
+
+def run_graph(spec: RunSpec, log=print) -> RunResult:
+    """Start, wait, stop and check one closed-loop run (see the module docstring)."""
+    out = spec.out_dir
+    out.mkdir(parents=True, exist_ok=True)
+    if spec.bag_dir.exists():
+        raise LaunchError(f"{spec.bag_dir} exists already")
+    env = dict(os.environ if spec.env is None else spec.env)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env["PYTHONUNBUFFERED"] = "1"
+    env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
+    env["RCUTILS_COLORIZED_OUTPUT"] = "0"
+    sim_files = [config_path(f) for f in spec.simulator_files]
+    ctl_files = [config_path(f) for f in spec.controller_files]
+    rec_cfg = load_yaml(config_path(spec.recorder_file))
+    report_path = out / "simulator_report.json"
+    sim_over = {"wait_for_subscribers": 2, "exit_on_end": True,
+                "report_file": str(report_path), **spec.simulator_overrides}
+    sim_params = {**node_parameters(sim_files, "simulator"), **sim_over}
+    ctl_params = {**node_parameters(ctl_files, "controller"), **spec.controller_overrides}
+    duration = _expected_duration(sim_params)
+    run_timeout = spec.run_timeout_s or (120.0 + 10.0 * duration if duration else 600.0)
+
+    logs = out / "logs"
+    procs: dict[str, Proc] = {}
+    codes: dict[str, int] = {}
+    problems: list[str] = []
+    t0 = time.monotonic()
+    try:
+        procs["recorder"] = Proc("recorder", executable("recorder") + [
+            "-o", str(spec.bag_dir), *recorder_arguments(rec_cfg)], logs / "recorder.log", env)
+        procs["recorder"].wait_for("recorder: ready", spec.ready_timeout_s)
+        procs["controller"] = Proc("controller", executable("controller") + ros_args(
+            ctl_files, spec.controller_overrides), logs / "controller.log", env)
+        procs["controller"].wait_for("controller ready", spec.ready_timeout_s)
+        procs["recorder"].wait_for("subscribed /actuator_command", spec.ready_timeout_s)
+        procs["simulator"] = Proc("simulator", executable("simulator") + ros_args(
+            sim_files, sim_over), logs / "simulator.log", env)
+        log(f"[{spec.name}] started recorder ({procs['recorder'].pid}), controller "
+            f"({procs['controller'].pid}), simulator ({procs['simulator'].pid}); "
+            f"{duration if duration else '?'} s of simulated time")
+        try:
+            codes["simulator"] = procs["simulator"].wait(timeout=run_timeout)
+        except subprocess.TimeoutExpired:
+            problems.append(f"simulator did not finish within {run_timeout:g} s")
+            codes["simulator"] = procs["simulator"].stop()
+    except LaunchError as exc:
+        problems.append(str(exc))
+    finally:
+        for name in ("controller", "recorder"):  # the recorder last: it records to the end
+            if name in procs:
+                codes[name] = procs[name].stop()
+        if "simulator" in procs and "simulator" not in codes:
+            codes["simulator"] = procs["simulator"].stop()
+    wall = time.monotonic() - t0
+    for name, rc in codes.items():
+        if rc != 0:
+            problems.append(f"{name} exited with code {rc} (log: {logs / (name + '.log')})")
+    summary_path = spec.bag_dir / "recorder_summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    report = json.loads(report_path.read_text()) if report_path.is_file() else {}
+    if not summary:
+        problems.append("no recorder summary (recorder did not close its bag)")
+    elif report:
+        problems += check_counts(summary, report)
+    elif "simulator" in codes:
+        problems.append(f"no simulator report at {report_path}")
+    result = RunResult(spec.name, out, spec.bag_dir, codes, wall, summary, report, sim_params,
+                       ctl_params, problems)
+    (out / "run.json").write_text(json.dumps(result.as_dict(), indent=2, default=str) + "\n")
+    return result
+
+
+def describe(result: RunResult) -> str:
+    """A few lines: exit codes, counts, files."""
+    s = result.recorder_summary
+    topics = s.get("topics", {})
+    counts = ", ".join(f"{t} {v['received']}" for t, v in topics.items() if v.get("received"))
+    lines = [f"[{result.name}] {'ok' if result.ok else 'FAILED'} in {result.wall_s:.1f} s wall; "
+             f"exit codes {result.exit_codes}",
+             f"[{result.name}] recorded {s.get('message_count', 0)} messages ({counts}); "
+             f"lossless: {s.get('lossless')}",
+             f"[{result.name}] bag: {result.bag_dir}   logs: {result.out_dir / 'logs'}"]
+    lines += [f"[{result.name}] problem: {p}" for p in result.problems]
+    return "\n".join(lines)
