@@ -24,6 +24,7 @@ effect on the next command.
 from __future__ import annotations
 
 import math
+import os
 import sys
 
 import numpy as np
@@ -79,11 +80,24 @@ class ControllerNode(Node):
                 description=f'control gain {n} [{GAIN_UNITS[n]}]', dynamic_typing=True))
         self.declare_parameter('mode', 'active', ParameterDescriptor(
             description="'active' (control law) or 'passive' (zero force)"))
+        prio = self.declare_parameter('realtime_priority', 0, ParameterDescriptor(
+            description='SCHED_FIFO priority 1-99 (needs CAP_SYS_NICE or root); 0 = normal',
+            read_only=True)).value
+        if prio:
+            try:
+                for tid in [0] + [int(t) for t in os.listdir('/proc/self/task')]:
+                    os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(prio)))
+            except (OSError, ValueError, AttributeError) as exc:
+                self.get_logger().warning(f'SCHED_FIFO {prio} refused ({exc})')
         self.commands_sent = 0
         self.states_received = 0
         self._pub = self.create_publisher(ActuatorCommand, 'actuator_command', CONTROL_QOS)
         self._sub = self.create_subscription(VehicleState, 'vehicle_state', self._on_state,
                                              CONTROL_QOS)
+        # warm-up: the first law evaluation and message conversion are slow (lazy imports,
+        # type support); do them now, not in the first control period
+        warm = ActuatorCommand(seq=0, force=self.compute([0.0, 0.0], [0.0, 0.0]).tolist())
+        del warm
         self.get_logger().info(f'controller ready: mode={self._mode} gains={self.gains}')
 
     # --- parameters -----------------------------------------------------------------------------

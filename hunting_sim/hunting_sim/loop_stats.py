@@ -85,11 +85,15 @@ class LoopStats:
         self.on_time = 0
         self.overruns = 0
         self.missed_answers = 0
+        self.worst_lateness = -math.inf
+        self.worst_cycle = -1
         self._prev_pub: float | None = None
 
     def cycle(self, t_deadline: float, t_publish: float, t_end: float) -> None:
         """Record one cycle: its deadline, when state k went out, when the step was done."""
         late = t_publish - t_deadline
+        if late > self.worst_lateness:
+            self.worst_lateness, self.worst_cycle = late, self.cycles
         self.cycles += 1
         self.lateness.add(late)
         if late <= self.tolerance:
@@ -141,4 +145,5 @@ class LoopStats:
             'busy_s': percentiles(self.busy.values(newest)),
             'round_trip_s': percentiles(self.rtt.values(newest)),
             'round_trips': self.rtt.total,
+            'worst_cycle': self.worst_cycle,
         }

@@ -23,9 +23,12 @@ controller node in one executor and drive both; ``main`` runs the node alone wit
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import gc
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -94,6 +97,8 @@ PARAMETERS: dict[str, tuple[object, str]] = {
                                 "law on the stroke rate) or 'idle' (zero force)"),
     'diagnostics_rate_hz': (1.0, 'rate of /diagnostics [Hz]'),
     'report_file': ('', "JSON file for the end-of-run figures (report()); '' = none"),
+    'realtime_priority': (0, 'SCHED_FIFO priority 1-99 for this process (needs CAP_SYS_NICE '
+                             'or root); 0 = normal scheduling'),
 }
 
 MODELS = ('hv3',)
@@ -103,6 +108,9 @@ FALLBACK_MODES = ('damper', 'idle')
 # After a lockstep timeout the simulator stops waiting the full timeout on every step: it waits
 # this long (or the timeout, if shorter) until the controller answers again.
 LOST_PROBE_S = 0.002
+# EventsExecutor.spin_once(timeout) returns ~70-90 us after the timeout (and costs ~70 us
+# even with timeout 0) in this rclpy build: the loop budgets for it.
+SPIN_OVERSHOOT_S = 1e-4
 RING = 8192  # publish times kept per seq (round trips and real-time staleness)
 
 
@@ -141,6 +149,7 @@ class SimConfig:
     fallback_mode: str = 'damper'
     diagnostics_rate_hz: float = 1.0
     report_file: str = ''
+    realtime_priority: int = 0
 
     @classmethod
     def from_mapping(cls, values: dict) -> SimConfig:
@@ -163,7 +172,7 @@ class SimConfig:
                 extra = " ('full' is not available yet)" if k == 'model' else ''
                 raise ConfigError(f'{k}: must be one of {", ".join(choices)}, got '
                                   f'{out[k]!r}{extra}')
-        for k in ('substeps', 'wait_for_subscribers'):
+        for k in ('substeps', 'wait_for_subscribers', 'realtime_priority'):
             x = v[k]
             if isinstance(x, bool) or not isinstance(x, (int, float)) or \
                     (isinstance(x, float) and not x.is_integer()):
@@ -173,6 +182,8 @@ class SimConfig:
             raise ConfigError(f'substeps: must be >= 1, got {out["substeps"]}')
         if out['wait_for_subscribers'] < 0:
             raise ConfigError('wait_for_subscribers: must be >= 0')
+        if not 0 <= out['realtime_priority'] <= 99:
+            raise ConfigError('realtime_priority: must be 0 (off) or a SCHED_FIFO priority 1-99')
         if not isinstance(v['exit_on_end'], bool):
             raise ConfigError(f'exit_on_end: must be true or false, got {v["exit_on_end"]!r}')
         out['exit_on_end'] = v['exit_on_end']
@@ -260,6 +271,26 @@ def build_setup(cfg: SimConfig) -> Setup:
                  2 if active else 0)
 
 
+def set_realtime_priority(priority: int) -> str:
+    """SCHED_FIFO at ``priority`` and locked memory for this process; '' on success, else why
+    not (the node then runs with normal scheduling and says so)."""
+    if priority <= 0:
+        return ''
+    try:  # every thread of the process: the DDS receive threads deliver the commands
+        for tid in [0] + [int(t) for t in os.listdir('/proc/self/task')]:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError) as exc:
+        return f'SCHED_FIFO {priority} refused ({exc})'
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.mlockall(3) != 0:  # MCL_CURRENT | MCL_FUTURE
+            return f'SCHED_FIFO {priority} set; mlockall failed (errno {ctypes.get_errno()})'
+    except OSError as exc:
+        return f'SCHED_FIFO {priority} set; mlockall unavailable ({exc})'
+    return ''
+
+
 def _stamp(msg_time, t_ns: int) -> None:
     msg_time.sec, msg_time.nanosec = divmod(t_ns, 1_000_000_000)
 
@@ -300,7 +331,7 @@ class SimulatorNode(Node):
         self._pub_seq = np.full(RING, -1, dtype=np.int64)
         self._t0 = None
         self._next_diag = 0.0
-        self._work_est = 2e-4
+        self._work_est = 1e-4
         self._cpu0 = None
         self._wall0 = None
         self.slips = 0
@@ -318,13 +349,33 @@ class SimulatorNode(Node):
         self._bogie = BogieState()
         self._msg.bogies = [self._bogie]
         self._clock_msg = Clock()
+        why = set_realtime_priority(self.cfg.realtime_priority)
+        if why:
+            self.get_logger().warning(why)
         self._m: Measurement = self.plant.measure()
         self._build(self._m)
+        self._warm_up()
         n = 'forever' if self.n_steps is None else f'{self.n_steps} steps'
         self.get_logger().info(
             f'simulator ready: {self.cfg.model} {self.cfg.bogie} bogie, wear {self.cfg.wear}, '
             f'{self.cfg.profile} profile, {self.cfg.rate_hz:g} Hz {self.cfg.clock_mode}, {n}; '
             f'actuator {s.actuator!r}')
+
+    def _warm_up(self) -> None:
+        """Run every code path of a step once on a copy (numba loads its cached kernels on the
+        first call: ~5 ms that must not land in the first control period)."""
+        twin = copy.deepcopy(self.plant)
+        if self.n_act:
+            f = passive_damper_force([0.0, 0.0], *self._damper)
+            twin.apply_command(f, twin.t)
+            twin.actuator.input_at(twin.t)
+        twin.advance()
+        twin.measure()
+        g = CommandGuard(self.n_act, self.cfg.command_limit_n, self.cfg.watchdog_s)
+        g.offer(0, [0.0] * self.n_act, 0.0, 0.0, 0)
+        g.select(0.0)
+        self.stats.summary()
+        LoopStats(self.cfg.rate_hz).summary()
 
     # --- messages -------------------------------------------------------------------------------
     def _build(self, m: Measurement) -> None:
@@ -406,6 +457,10 @@ class SimulatorNode(Node):
         return True
 
     def start(self) -> None:
+        # everything allocated so far (numpy, scipy, numba, rclpy) leaves the cyclic GC's
+        # generations: no multi-millisecond full collections inside the loop
+        gc.collect()
+        gc.freeze()
         self._t0 = time.perf_counter()
         self._wall0 = self._t0
         self._cpu0 = time.process_time()
@@ -471,12 +526,13 @@ class SimulatorNode(Node):
             if rest <= 0.0:
                 break
             if rest > 3e-4:
-                self._spin(executor, rest - 2e-4)
-            elif rest > 5e-5:
+                self._spin(executor, rest - 2e-4 - SPIN_OVERSHOOT_S)
+            elif rest > 1.5e-4:
                 self._spin(executor, 0.0)
         t_pub = self._publish_state()
         # wait for the answer to k while the cycle's budget lasts
-        budget_end = deadline + period - self._work_est - 1e-4
+        budget_end = (deadline + period - self._work_est - min(1e-4, 0.1 * period)
+                      - SPIN_OVERSHOOT_S)
         if self.n_act:
             while self._answered < k:
                 now = time.perf_counter()
@@ -488,7 +544,9 @@ class SimulatorNode(Node):
         self._apply_and_advance(t_sel)
         t_end = time.perf_counter()
         work = t_end - t_sel
-        self._work_est = max(0.995 * self._work_est, work)
+        # decaying maximum of the step's own work, capped so that one preempted cycle does
+        # not shrink the command budget of the following hundreds of cycles
+        self._work_est = min(max(0.99 * self._work_est, work), 0.3 * period)
         self.stats.cycle(deadline, t_pub, t_end)
         nxt = deadline + period
         if t_end >= self._next_diag and nxt - t_end > 0.4 * period:
