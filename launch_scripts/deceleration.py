@@ -9,7 +9,7 @@ each run recorded to MCAP and analysed FROM THE BAG (hunting_analysis.decelerati
 Configs: config/simulator_deceleration.yaml + config/simulator_<bogie>.yaml,
 config/controller_<bogie>.yaml, config/recorder.yaml (the ROS 2 launch file
 launch/deceleration.launch.py reads the same files). ``-s``/``-c`` override single simulator /
-controller parameters. Runs go in parallel on two DDS domains unless ``--sequential``.
+controller parameters. Runs go one after the other (``--parallel``: at once, two DDS domains).
 """
 
 from __future__ import annotations
@@ -52,8 +52,10 @@ def add_common_arguments(ap: argparse.ArgumentParser) -> None:
                     metavar="NAME:=VALUE", help="override a simulator parameter")
     ap.add_argument("-c", "--ctl-param", action="append", type=parse_override, default=[],
                     metavar="NAME:=VALUE", help="override a controller parameter (active run)")
-    ap.add_argument("--sequential", action="store_true",
-                    help="one run after the other on one DDS domain (default: in parallel)")
+    ap.add_argument("--parallel", action="store_true",
+                    help="both runs at once on two DDS domains (faster on 4+ cores; on 2 cores "
+                         "six processes compete and the recorder may fall behind the "
+                         "simulator's 100-deep queue). Default: one after the other")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="preferred DDS domain (the first free one from there is used, one "
                          "per parallel run; a lock file per id keeps concurrent runs and test "
@@ -69,9 +71,10 @@ def specs_for(out: Path, bogies, sim_over: dict, ctl_over: dict) -> list[gp.RunS
         controller_overrides=dict(ctl_over) if b == "active" else {}) for b in bogies]
 
 
-def run_all(specs: list[gp.RunSpec], sequential: bool, domain_id: int | None,
+def run_all(specs: list[gp.RunSpec], parallel: bool, domain_id: int | None,
             log=print) -> list[gp.RunResult]:
-    """Run the specs (in parallel on consecutive DDS domains unless sequential)."""
+    """Run the specs one after the other, or in parallel each on its own DDS domain."""
+    sequential = not parallel
     ids = gp.claim_domain_ids(1 if sequential else len(specs), domain_id)
     results: list[gp.RunResult | None] = [None] * len(specs)
     for i, spec in enumerate(specs):
@@ -151,7 +154,7 @@ def main(argv=None) -> int:
     out = a.out or Path("runs") / datetime.now().strftime("deceleration-%Y%m%d-%H%M%S")
     bogies = BOGIES if a.bogie == "both" else (a.bogie,)
     specs = specs_for(out, bogies, dict(a.sim_param), dict(a.ctl_param))
-    results = run_all(specs, a.sequential, a.domain_id)
+    results = run_all(specs, a.parallel, a.domain_id)
     for r in results:
         print(gp.describe(r))
     analyses = analyse_results([r for r in results if r.ok])

@@ -5,7 +5,7 @@ critical speeds, hunting frequencies and frame accelerations are computed FROM T
 BAGS, then compared with the offline analysis of the same configurations.
 
     make demo                                  # = python launch_scripts/demo.py
-    python launch_scripts/demo.py --out runs/mine --sequential
+    python launch_scripts/demo.py --out runs/mine --parallel
     make demo DEMO_ARGS="-c k1:=4e6 -s decel_rate_kmh_per_s:=1.0"
 
 What runs (launch_scripts/config/*.yaml; graph_process.py starts and stops the processes):
@@ -14,7 +14,8 @@ What runs (launch_scripts/config/*.yaml; graph_process.py starts and stops the p
              k3 = 1e12 N/m^3 (linear stiffness + damping + cubic stiffness as in the paper's
              full-vehicle run; why these values: config/controller_active.yaml)
   recorder   every topic, rosbag2 layout, MCAP chunked + zstd
-The two runs go in parallel on two DDS domains (about a minute and a half on 2 cores).
+The two runs go one after the other (about a minute each on 2 cores; --parallel runs them at
+once on two DDS domains, for machines with 4 or more cores).
 
 Offline comparison (no DDS): the same closed loop simulated in-process
 (hunting_sim.closed_loop.deceleration_run: a lockstep run must reproduce it), and the linear
@@ -98,7 +99,7 @@ def main(argv=None) -> int:
     sim = {**gp.node_parameters([gp.config_path("simulator_deceleration.yaml")], "simulator"),
            **dict(a.sim_param)}
     print("hunting demo: deceleration method, end-worn wheels, lockstep over DDS "
-          f"({'sequential' if a.sequential else 'parallel'} runs)")
+          f"({'parallel' if a.parallel else 'sequential'} runs)")
     print(f"  profile {sim['decel_start_kmh']:g} -> {sim['decel_end_kmh']:g} km/h at "
           f"{sim['decel_rate_kmh_per_s']:g} km/h/s, y_lead(0) = {sim['initial_y_lead_mm']:g} mm,"
           f" {sim['rate_hz']:g} Hz")
@@ -106,7 +107,7 @@ def main(argv=None) -> int:
                                          if float(gains.get(k, 0))))
     print(f"  output: {out}", flush=True)
 
-    results = dec.run_all(specs, a.sequential, a.domain_id)
+    results = dec.run_all(specs, a.parallel, a.domain_id)
     print()
     for r in results:
         print(gp.describe(r))

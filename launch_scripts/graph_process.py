@@ -103,8 +103,7 @@ def recorder_arguments(cfg: dict[str, Any]) -> list[str]:
         args += ["--topics", *topics]
     if cfg.get("exclude"):
         args += ["--exclude", str(cfg["exclude"])]
-    for key in ("chunk_size", "flush_interval", "compression", "expect_seq_from", "depth",
-                "executor"):
+    for key in ("chunk_size", "flush_interval", "compression", "expect_seq_from", "depth"):
         if cfg.get(key) is not None:
             args += ["--" + key.replace("_", "-"), str(cfg[key])]
     return args

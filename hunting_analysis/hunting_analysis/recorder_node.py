@@ -66,8 +66,6 @@ def build_parser() -> argparse.ArgumentParser:
                     help="graph polling period for new topics, s (default %(default)s)")
     ap.add_argument("--max-duration", type=float, default=None,
                     help="stop by itself after this many seconds")
-    ap.add_argument("--executor", choices=["single", "events"], default="single",
-                    help="rclpy executor (default %(default)s)")
     ap.add_argument("--node-name", default="recorder")
     return ap
 
@@ -227,12 +225,11 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = RecorderNode(args, rec)
-        if args.executor == "events":
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor()
-        else:
-            from rclpy.executors import SingleThreadedExecutor
-            executor = SingleThreadedExecutor()
+        # SingleThreadedExecutor: 8 kHz of VehicleState without loss (bench_recorder.py);
+        # with rclpy.experimental.EventsExecutor the recorder received nothing in a benchmark
+        # run (raw subscriptions with message info, Kilted wheels), so it is not offered.
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor()
         executor.add_node(node.node)
         print(f"recorder: ready {bag_dir}", flush=True)
         t_start = time.monotonic()

@@ -46,7 +46,9 @@ def main() -> None:
     ap.add_argument("--linger", type=float, default=1.0, help="s to stay alive after the last")
     ap.add_argument("--settle", type=float, default=0.3, help="s between matching and step 0")
     ap.add_argument("--forever", action="store_true")
-    ap.add_argument("--no-command", action="store_true", help="publish vehicle_state only")
+    ap.add_argument("--no-command", action="store_true", help="no actuator_command")
+    ap.add_argument("--state-only", action="store_true",
+                    help="publish vehicle_state only (no command, /clock, /diagnostics)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
 
@@ -70,19 +72,20 @@ def main() -> None:
                      reliability=ReliabilityPolicy.RELIABLE)
     node = rclpy.create_node("graph_peer_publisher")
     pub_state = node.create_publisher(VehicleState, "vehicle_state", qos)
-    pub_cmd = None if args.no_command else node.create_publisher(ActuatorCommand,
-                                                                   "actuator_command", qos)
+    pub_cmd = None
+    if not (args.no_command or args.state_only):
+        pub_cmd = node.create_publisher(ActuatorCommand, "actuator_command", qos)
     pub_clock = node.create_publisher(Clock, "/clock", qos)
     pub_diag = node.create_publisher(DiagnosticArray, "/diagnostics", qos)
-    published = {"/vehicle_state": 0, "/clock": 0, "/diagnostics": 0}
+    published = {"/vehicle_state": 0} if args.state_only else {
+        "/vehicle_state": 0, "/clock": 0, "/diagnostics": 0}
     if pub_cmd is not None:
         published["/actuator_command"] = 0
     result: dict = {"published": published}
     t0 = time.monotonic()
-    while (pub_state.get_subscription_count() < args.wait_subs
-           or (pub_cmd is not None and pub_cmd.get_subscription_count() < args.wait_subs)
-           or pub_clock.get_subscription_count() < args.wait_subs
-           or pub_diag.get_subscription_count() < args.wait_subs):
+    waited = [pub_state] if args.state_only else [p for p in (pub_state, pub_cmd, pub_clock,
+                                                                  pub_diag) if p is not None]
+    while any(p.get_subscription_count() < args.wait_subs for p in waited):
         if time.monotonic() - t0 > args.timeout or stop[0]:
             result["error"] = "subscribers never matched"
             break
@@ -93,12 +96,21 @@ def main() -> None:
         # simulator must (dds_peer.py does the same).
         time.sleep(args.settle)
         period = 1.0 / args.rate
+        fixed = state_for(1, VehicleState, BogieState)
         start = time.perf_counter()
         k = 0
         while (args.forever or k < args.count) and not stop[0]:
             target = start + k * period
             while (delay := target - time.perf_counter()) > 0:
                 time.sleep(min(delay, 2e-4))
+            if args.state_only:  # one message, only seq and stamp change: the fastest publisher
+                m = fixed
+                m.seq = k
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+                pub_state.publish(m)
+                published["/vehicle_state"] += 1
+                k += 1
+                continue
             m = state_for(k, VehicleState, BogieState)
             pub_clock.publish(Clock(clock=Time(sec=m.header.stamp.sec,
                                                nanosec=m.header.stamp.nanosec)))
