@@ -64,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="subscription history depth (default %(default)s)")
     ap.add_argument("--discovery-period", type=float, default=0.05,
                     help="graph polling period for new topics, s (default %(default)s)")
+    ap.add_argument("--drain", type=int, default=256,
+                    help="messages taken per callback without returning to the executor "
+                         "(0: one per executor cycle; default %(default)s)")
     ap.add_argument("--max-duration", type=float, default=None,
                     help="stop by itself after this many seconds")
     ap.add_argument("--node-name", default="recorder")
@@ -172,12 +175,29 @@ class RecorderNode:
         rec = self.rec
         clock_ns = time.time_ns
 
+        drain = self.args.drain
+
         def on_message(data: bytes, info, topic=topic) -> None:
             if not rec.has_topic(topic):
                 t, q, h = self.pending[topic]
                 rec.add_topic(topic, t, q, h or None)
             src = info.get("source_timestamp") if info else None
             rec.write(topic, data, clock_ns(), src or None)
+            # Drain what else this subscription holds, without a trip through the executor
+            # per message (its wait-set rebuild costs far more than the write): the
+            # executor's own take call, bounded so that other topics get their turn.
+            sub = self.subs.get(topic)
+            for _ in range(drain):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                except Exception:  # noqa: BLE001 - private rclpy API changed: no draining
+                    return
+                if taken is None:
+                    return
+                data, info = taken
+                src = info.get("source_timestamp") if info else None
+                rec.write(topic, data, clock_ns(), src or None)
 
         self.subs[topic] = self.node.create_subscription(msg_cls, topic, on_message, qos,
                                                          raw=True)

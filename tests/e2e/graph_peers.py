@@ -44,6 +44,7 @@ def main() -> None:
     ap.add_argument("--wait-subs", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=30.0)
     ap.add_argument("--linger", type=float, default=1.0, help="s to stay alive after the last")
+    ap.add_argument("--depth", type=int, default=QOS_DEPTH, help="publisher history depth")
     ap.add_argument("--settle", type=float, default=0.3, help="s between matching and step 0")
     ap.add_argument("--forever", action="store_true")
     ap.add_argument("--no-command", action="store_true", help="no actuator_command")
@@ -68,7 +69,7 @@ def main() -> None:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QOS_DEPTH,
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=args.depth,
                      reliability=ReliabilityPolicy.RELIABLE)
     node = rclpy.create_node("graph_peer_publisher")
     pub_state = node.create_publisher(VehicleState, "vehicle_state", qos)
