@@ -327,6 +327,7 @@ class SimulatorNode(Node):
         self.finished = False
         self.k = 0
         self._answered = -1  # newest seq any command (valid or not) answered
+        self._published = -1  # newest seq published
         self._pub_time = np.full(RING, np.nan)
         self._pub_seq = np.full(RING, -1, dtype=np.int64)
         self._t0 = None
@@ -403,6 +404,7 @@ class SimulatorNode(Node):
             self.clock_pub.publish(self._clock_msg)
         t = time.perf_counter()
         self.state_pub.publish(self._msg)
+        self._published = k
         i = k % RING
         self._pub_time[i] = t
         self._pub_seq[i] = k
@@ -411,7 +413,7 @@ class SimulatorNode(Node):
     def _on_command(self, msg: ActuatorCommand) -> None:
         now = time.perf_counter()
         seq = int(msg.seq)
-        if self._answered < seq <= self.k:
+        if self._answered < seq <= self._published:
             self._answered = seq
         i = seq % RING
         t_pub = self._pub_time[i] if self._pub_seq[i] == seq else math.nan
@@ -419,9 +421,10 @@ class SimulatorNode(Node):
             self.stats.round_trip(now - t_pub)
         if self.realtime:
             t_origin = t_pub if not math.isnan(t_pub) else -math.inf
-            verdict = self.guard.offer(seq, msg.force, t_origin, now, self.k)
+            verdict = self.guard.offer(seq, msg.force, t_origin, now, self._published)
         else:
-            verdict = self.guard.offer(seq, msg.force, seq * self.dt, self.k * self.dt, self.k)
+            verdict = self.guard.offer(seq, msg.force, seq * self.dt, self.k * self.dt,
+                                       self._published)
             if self.lost:  # the controller is back: wait for it again
                 self.lost = False
         if verdict.rejected:

@@ -47,6 +47,8 @@ def test_lockstep_processes_reproduce_offline(tmp_path, ros_env):
         ex = executor_with(ctx, rec)
         ctl = start_node('controller', ros_env, tmp_path / 'controller.log',
                          params_file_ros=CTL_CONFIG / 'paper-cubic.yaml')
+        # the recorder must hear command 0 too: wait until it matched the controller
+        assert spin_until(ex, lambda: rec.cmd_sub.get_publisher_count() >= 1, 30.0)
         sim = start_node('simulator', ros_env, tmp_path / 'simulator.log',
                          params_file_ros=SIM_CONFIG / 'deceleration-lockstep.yaml',
                          duration_s=n / 1000.0, report_file=str(report))

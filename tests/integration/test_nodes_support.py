@@ -63,7 +63,8 @@ class Recorder(Node):
         self.commands: dict[int, list[float]] = {}
         self.command_order: list[int] = []
         self.create_subscription(VehicleState, 'vehicle_state', self._on_state, QOS)
-        self.create_subscription(ActuatorCommand, 'actuator_command', self._on_cmd, QOS)
+        self.cmd_sub = self.create_subscription(ActuatorCommand, 'actuator_command',
+                                                self._on_cmd, QOS)
 
     def _on_state(self, m: VehicleState) -> None:
         b = m.bogies[0]
