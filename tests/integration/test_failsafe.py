@@ -68,8 +68,8 @@ def run_scripted(script, n, **sim_params):
         t0 = time.perf_counter()
         sim.run(ex)
         elapsed = time.perf_counter() - t0
-        spin_until(ex, lambda: len(rec.states) >= n + 1, 5.0)
-        out = (sim.report(), rec.array(), sim.k, elapsed)
+        spin_until(ex, lambda: len(rec.states) >= n + 1 and rec.diagnostics, 5.0)
+        out = (sim.report(), rec.array(), sim.k, elapsed, rec.diagnostics)
         for node in (rec, ctl, sim):
             node.destroy_node()
     return out
@@ -77,7 +77,7 @@ def run_scripted(script, n, **sim_params):
 
 def test_non_finite_and_out_of_range_commands_are_rejected():
     n = 500
-    rep, a, k_end, _ = run_scripted(bad_script, n)
+    rep, a, k_end, _, diags = run_scripted(bad_script, n)
     g = rep['guard']
     assert k_end == n
     assert g['rejected']['non_finite'] == 31
@@ -97,6 +97,14 @@ def test_non_finite_and_out_of_range_commands_are_rejected():
         expect = passive_damper_force(sd, d.c_y1, d.c_y2, d.v_y0, d.h_y)
         assert a['force'][k + 1] == pytest.approx(float(np.clip(expect, -F_MAX, F_MAX)),
                                                   rel=1e-12)
+    # diagnostics report the same counts (the final status, published at the end of the run)
+    last = diags[-1]
+    assert last['_name'] == 'simulator: control loop'
+    assert last['rejected_non_finite'] == '31' and last['rejected_out_of_range'] == '20'
+    assert last['fallback_entries'] == '4' and last['fallback'] == 'false'
+    for key in ('loop_rate_hz', 'command_latency_p50_us', 'command_latency_p99_us',
+                'period_jitter_p99_us', 'overruns', 'saturation_time_s', 'fallback_reason'):
+        assert key in last
     # and outside it the controller's command again
     k = 140
     s = d.b_d * a['psi'][k]
@@ -110,13 +118,14 @@ def test_lockstep_timeout_falls_back_and_the_run_continues():
     def script(k, m):
         return None if 150 <= k < 250 else law(k, m)
 
-    rep, a, k_end, elapsed = run_scripted(script, n, lockstep_timeout_s=0.05)
+    rep, a, k_end, elapsed, diags = run_scripted(script, n, lockstep_timeout_s=0.05)
     g = rep['guard']
     assert k_end == n and a['seq'].astype(int).tolist() == list(range(n + 1))
     assert g['timeouts'] == 100 and g['fallback_steps'] == 100 and g['fallback_entries'] == 1
     assert g['accepted'] == n - 100
     flagged = [int(s) - 1 for s, f in zip(a['seq'], a['fallback'], strict=True) if f]
     assert flagged == list(range(150, 250))
+    assert diags[-1]['lockstep_timeouts'] == '100'
     # one full timeout, then short probes: the lost controller does not stall the run
     assert elapsed < 0.05 + 100 * 0.004 + 3.0
 

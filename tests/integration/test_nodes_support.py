@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -65,6 +66,16 @@ class Recorder(Node):
         self.create_subscription(VehicleState, 'vehicle_state', self._on_state, QOS)
         self.cmd_sub = self.create_subscription(ActuatorCommand, 'actuator_command',
                                                 self._on_cmd, QOS)
+        self.diagnostics: list[dict] = []
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+
+    def _on_diag(self, m: DiagnosticArray) -> None:
+        for st in m.status:
+            d = {kv.key: kv.value for kv in st.values}
+            d['_level'] = int.from_bytes(st.level, 'little') if isinstance(st.level, bytes) \
+                else int(st.level)
+            d['_name'], d['_message'] = st.name, st.message
+            self.diagnostics.append(d)
 
     def _on_state(self, m: VehicleState) -> None:
         b = m.bogies[0]
