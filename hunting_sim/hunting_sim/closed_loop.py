@@ -53,8 +53,12 @@ __all__ = ['SimResult', 'simulate_closed_loop', 'simulate_adaptive', 'decelerati
 class SimResult:
     """A simulated time history (SI).
 
-    t (N,); x (n_states, N) states at t; outputs: dict of (N,) arrays (HV3Model.outputs keys,
-    accelerations evaluated with the command held over [t_k, t_k+1)); speed (N,) m/s;
+    t (N,); x (n_states, N) states at t; outputs: dict of (N,) arrays (HV3Model.outputs keys)
+    as the sensors read them at t_k, i.e. with the actuator input in effect just before the
+    command computed from that sample is applied (``measured_input``): the values
+    ``Plant.measure`` gives, so a recorded graph run and its offline twin agree field by field
+    (with an ideal actuator the force jumps at t_k, and the two one-sided accelerations differ);
+    speed (N,) m/s;
     command (N,) the actuator input F_a* held over [t_k, t_k+1) (delayed, saturated; for
     simulate_adaptive: the law on the state); command_issued (N,) what the controller issued at
     t_k (before delay/saturation; left actuator).
@@ -68,6 +72,7 @@ class SimResult:
     command_issued: np.ndarray
     state_names: tuple
     meta: dict = field(default_factory=dict)
+    measured_input: np.ndarray | None = None
 
     @property
     def speed_kmh(self) -> np.ndarray:
@@ -87,7 +92,7 @@ def law_controller(gains: ControlGains, n_actuators: int = 1) -> Callable[[Measu
 
 @njit(cache=True)
 def _fused_loop(x, nsteps, dt, nsub, p, bx, bc, tk, vk, g, cdelay, tau, tol, fmax,
-                record_every, X, U, UI):
+                record_every, X, U, UI, UM):
     """The Python loop of simulate_closed_loop with the law controller, in one kernel."""
     n = x.shape[0]
     k1 = np.empty(n)
@@ -104,6 +109,12 @@ def _fused_loop(x, nsteps, dt, nsub, p, bx, bc, tk, vk, g, cdelay, tau, tol, fma
     irec = 0
     for k in range(nsteps):
         t = k * dt
+        lim = t + tol
+        # Plant.measure: the input in effect at t_k before this step's command is submitted
+        while head < tail and stamps[head] <= lim:
+            cur = vals[head]
+            head += 1
+        um = cur
         # measure: stroke and rate (the law needs nothing else)
         s = b_d * x[1]
         sd = b_d * x[4]
@@ -118,7 +129,6 @@ def _fused_loop(x, nsteps, dt, nsub, p, bx, bc, tk, vk, g, cdelay, tau, tol, fma
         vals[tail] = F
         tail += 1
         # actuator.input_at(t) as read by advance
-        lim = t + tol
         while head < tail and stamps[head] <= lim:
             cur = vals[head]
             head += 1
@@ -127,6 +137,7 @@ def _fused_loop(x, nsteps, dt, nsub, p, bx, bc, tk, vk, g, cdelay, tau, tol, fma
                 X[r, irec] = x[r]
             U[irec] = cur
             UI[irec] = F_issued
+            UM[irec] = um
             irec += 1
         rk4_advance(x, t, dt, nsub, p, bx, bc, cur, tk, vk, k1, k2, k3, k4, xs)
     if nsteps % record_every == 0:
@@ -138,6 +149,7 @@ def _fused_loop(x, nsteps, dt, nsub, p, bx, bc, tk, vk, g, cdelay, tau, tol, fma
             X[r, irec] = x[r]
         U[irec] = cur
         UI[irec] = np.nan
+        UM[irec] = cur
         irec += 1
     return irec
 
@@ -181,6 +193,7 @@ def simulate_closed_loop(model: HV3Model, profile: SpeedProfile, x0, t_end: floa
     X = np.full((n, nrec), np.nan)
     U = np.zeros(nrec)
     UI = np.full(nrec, np.nan)
+    UM = np.zeros(nrec)
     g = (model.gains if gains is None else gains) if active else ControlGains()
     if fast is None:
         fast = controller is None
@@ -195,7 +208,7 @@ def simulate_closed_loop(model: HV3Model, profile: SpeedProfile, x0, t_end: floa
         fmax = act.F_max if active else math.inf
         last = _fused_loop(plant.x, nsteps, dt, plant.substeps, plant.p, plant.bx, plant.bc,
                            plant.tk, plant.vk, gv, float(controller_delay), tau, tol, fmax,
-                           record_every, X, U, UI)
+                           record_every, X, U, UI, UM)
         nrec = last
         if not active:
             UI[:] = np.nan
@@ -207,6 +220,7 @@ def simulate_closed_loop(model: HV3Model, profile: SpeedProfile, x0, t_end: floa
             ctrl = law_controller(g, plant.actuator.n_actuators)
         irec = 0
         for k in range(nsteps):
+            u_measured = plant.current_input()
             m = plant.measure()
             F_issued = np.nan
             if active:
@@ -217,17 +231,20 @@ def simulate_closed_loop(model: HV3Model, profile: SpeedProfile, x0, t_end: floa
                 X[:, irec] = plant.x
                 U[irec] = plant.current_input()
                 UI[irec] = F_issued
+                UM[irec] = u_measured
                 irec += 1
             plant.advance()
         if nsteps % record_every == 0:
             X[:, irec] = plant.x
             U[irec] = plant.current_input()
+            UM[irec] = U[irec]
             irec += 1
         nrec = irec
-    X, U, UI = X[:, :nrec], U[:nrec], UI[:nrec]
+    X, U, UI, UM = X[:, :nrec], U[:nrec], UI[:nrec], UM[:nrec]
     T = np.arange(nrec) * (record_every * dt)
-    outs, V = _outputs(plant, X, T, U)
+    outs, V = _outputs(plant, X, T, UM)
     return SimResult(t=T, x=X, outputs=outs, speed=V, command=U, command_issued=UI,
+                     measured_input=UM,
                      state_names=plant.model.state_names,
                      meta={'dt': dt, 'substeps': plant.substeps, 'fast': bool(fast),
                            'controller_delay': controller_delay,

@@ -12,6 +12,7 @@
 # 9.6 -> 8.4 Hz. The largest control force of the run is ~25 kN, inside the 50 kN saturation.
 controller:
   ros__parameters:
+    use_sim_time: true   # lockstep: the simulator publishes /clock; stamps are sim time
     mode: active
     k1: 6.0e+6
     c1: 2.0e+5

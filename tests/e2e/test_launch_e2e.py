@@ -96,10 +96,9 @@ def test_analysis_from_bag_matches_offline(decel_run):
             assert rec["critical_speed_kmh"] == pytest.approx(off["critical_speed_kmh"],
                                                               abs=0.05)
             assert rec["frequency_hz"] == pytest.approx(off["frequency_hz"], rel=1e-3)
-        # Known difference (reported to the simulator's owner): in the active run the recorded
-        # frame acceleration at a step is measured before that step's command reaches the
-        # actuator, the offline output after; the states themselves are identical (below).
-        assert rec["acc_band_peak_g"] == pytest.approx(off["acc_band_peak_g"], rel=0.05)
+        # the offline outputs are evaluated as Plant.measure does (input in effect at the
+        # sample instant), so the recorded accelerations are the offline ones
+        assert rec["acc_band_peak_g"] == pytest.approx(off["acc_band_peak_g"], rel=1e-9)
     assert "passive" in proc.stdout and "active" in proc.stdout
 
 

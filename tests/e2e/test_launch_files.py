@@ -98,7 +98,10 @@ def test_yaml_parameters_are_declared_by_the_nodes():
     from hunting_control.controller_node import GAIN_NAMES
     from hunting_sim.simulator_node import PARAMETERS
 
-    declared = {"simulator": set(PARAMETERS), "controller": set(GAIN_NAMES) | {"mode"}}
+    # use_sim_time is the parameter every rclpy node declares itself
+    builtin = {"use_sim_time"}
+    declared = {"simulator": set(PARAMETERS) | builtin,
+                "controller": set(GAIN_NAMES) | {"mode", "realtime_priority"} | builtin}
     for f in CONFIG.glob("*.yaml"):
         doc = yaml.safe_load(f.read_text())
         if f.name == "recorder.yaml":

@@ -83,16 +83,17 @@ class Recorder(Node):
         self.states.append((m.seq, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.speed,
                             b.frame_yaw, b.frame_yaw_rate, b.wheelset_lateral[0],
                             b.wheelset_lateral[1], f[0] if f else 0.0, float(m.fallback),
-                            time.perf_counter()))
+                            time.perf_counter(), b.frame_lateral_acc_centre,
+                            b.frame_lateral_acc_sensor, m.carbody_lateral_acc))
 
     def _on_cmd(self, m: ActuatorCommand) -> None:
         self.commands[m.seq] = list(m.force)
         self.command_order.append(m.seq)
 
     def array(self) -> dict[str, np.ndarray]:
-        a = np.array(self.states, dtype=float).reshape(-1, 10)
         keys = ('seq', 't', 'speed', 'psi', 'psi_rate', 'y_lead', 'y_trail', 'force', 'fallback',
-                'arrival')
+                'arrival', 'acc_centre', 'acc_sensor', 'carbody_acc')
+        a = np.array(self.states, dtype=float).reshape(-1, len(keys))
         return {k: a[:, i] for i, k in enumerate(keys)}
 
 
@@ -183,7 +184,8 @@ def max_rel_diff(a, b) -> float:
 
 def compare_with_offline(rec: dict, res, n_steps: int) -> dict[str, float]:
     """Max relative difference per signal between recorded states 0..n_steps and the offline
-    SimResult (state-derived signals: they do not depend on when outputs are evaluated)."""
+    SimResult: state-derived signals and the accelerations (SimResult.outputs are evaluated with
+    the input in effect at the sample instant, as Plant.measure does)."""
     seq = rec['seq'].astype(int)
     assert seq.tolist() == list(range(n_steps + 1)), 'states missing or out of order'
     o = res.outputs
@@ -194,4 +196,7 @@ def compare_with_offline(rec: dict, res, n_steps: int) -> dict[str, float]:
         'psi_rate': max_rel_diff(rec['psi_rate'], o['psi_rate'][:n_steps + 1]),
         'y_lead': max_rel_diff(rec['y_lead'], o['y_lead'][:n_steps + 1]),
         'y_trail': max_rel_diff(rec['y_trail'], o['y_trail'][:n_steps + 1]),
+        'frame_acc_centre': max_rel_diff(rec['acc_centre'], o['frame_acc_centre'][:n_steps + 1]),
+        'frame_acc_sensor': max_rel_diff(rec['acc_sensor'], o['frame_acc_sensor'][:n_steps + 1]),
+        'carbody_acc': max_rel_diff(rec['carbody_acc'], o['carbody_acc'][:n_steps + 1]),
     }
