@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .yaw_damper import damper_force
+
 __all__ = ['Verdict', 'Selection', 'CommandGuard', 'REJECT_REASONS', 'passive_damper_force']
 
 ACCEPTED = 'accepted'
@@ -199,12 +201,4 @@ def passive_damper_force(stroke_rate, c_y1: float, c_y2: float, v_y0: float,
     the actuator replaced (model.md, 'Yaw dampers': c_y1 up to the blow-off velocity v_y0, c_y2
     beyond, C1 quadratic blend of half-width h_y v_y0), on the actuator's own stroke rate.
     Positive resists positive stroke rate (the sign convention of the control law's c1)."""
-    v = np.asarray(stroke_rate, dtype=np.float64)
-    a = np.abs(v)
-    h = h_y * v_y0
-    lo = c_y1 * a
-    hi = c_y1 * v_y0 + c_y2 * (a - v_y0)
-    z = a - v_y0 + h
-    mid = c_y1 * a - (c_y1 - c_y2) * z * z / (4.0 * h)
-    f = np.where(a <= v_y0 - h, lo, np.where(a >= v_y0 + h, hi, mid))
-    return np.sign(v) * f
+    return damper_force(stroke_rate, c_y1, c_y2, v_y0, h_y)

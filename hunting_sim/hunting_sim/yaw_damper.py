@@ -23,6 +23,7 @@ n_d = 0 means no dampers: F_d stays 0.
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -44,6 +45,21 @@ def damper_characteristic(v, c1, c2, v0, hy):
     if v < 0.0:
         return -f, d
     return f, d
+
+
+@njit(cache=True)
+def _damper_forces(v, c1, c2, v0, hy, out):
+    for i in range(v.size):
+        out[i] = damper_characteristic(v[i], c1, c2, v0, hy)[0]
+
+
+def damper_force(v, c1: float, c2: float, v0: float, hy: float) -> np.ndarray:
+    """f_c(v) [N] for an array of velocities [m/s] (one damper; the same kernel as the model)."""
+    v = np.asarray(v, dtype=np.float64)
+    out = np.empty(v.size)
+    _damper_forces(np.ascontiguousarray(v.reshape(-1)), float(c1), float(c2), float(v0),
+                   float(hy), out)
+    return out.reshape(v.shape)
 
 
 @njit(cache=True, inline='always')
