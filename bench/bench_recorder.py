@@ -72,7 +72,8 @@ def main() -> int:
                     help="recorder --drain values to compare (0 = one message per executor "
                          "cycle)")
     ap.add_argument("--depth", type=int, default=100,
-                    help="publisher history depth (default 100, the simulator's)")
+                    help="publisher history depth (default 100: stricter than the "
+                         "simulator's 1000)")
     ap.add_argument("--out", type=Path, default=TOP / "bench" / "results" / "recorder.json")
     a = ap.parse_args()
     env = dict(os.environ)

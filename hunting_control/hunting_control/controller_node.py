@@ -40,9 +40,9 @@ from hunting_msgs.msg import ActuatorCommand, VehicleState
 
 __all__ = ['ControllerNode', 'CONTROL_QOS', 'main', 'validate_gain', 'validate_mode']
 
-# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 100. Depth 100 = 0.1 s of
+# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 1000. Depth 1000 = 1 s of
 # 1 kHz traffic: enough for a recorder or a controller hiccup to lose nothing, bounded memory.
-CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE)
 
 GAIN_NAMES = ('k1', 'c1', 'k2', 'k3', 'c3')

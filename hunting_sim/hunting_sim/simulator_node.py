@@ -57,8 +57,8 @@ from .speed_profile import ConstantSpeed, DecelerationProfile, RampSpeed, SpeedP
 
 __all__ = ['SimulatorNode', 'SimConfig', 'ConfigError', 'CONTROL_QOS', 'build_setup', 'main']
 
-# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 100 (0.1 s at 1 kHz).
-CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 1000 (1 s at 1 kHz).
+CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
