@@ -108,6 +108,8 @@ FALLBACK_MODES = ('damper', 'idle')
 # After a lockstep timeout the simulator stops waiting the full timeout on every step: it waits
 # this long (or the timeout, if shorter) until the controller answers again.
 LOST_PROBE_S = 0.002
+# A progress line on the log this often (wall clock), so a long run is visibly alive.
+PROGRESS_PERIOD_S = 10.0
 # EventsExecutor.spin_once(timeout) returns ~70-90 us after the timeout (and costs ~70 us
 # even with timeout 0) in this rclpy build: the loop budgets for it.
 SPIN_OVERSHOOT_S = 1e-4
@@ -332,6 +334,7 @@ class SimulatorNode(Node):
         self._pub_seq = np.full(RING, -1, dtype=np.int64)
         self._t0 = None
         self._next_diag = 0.0
+        self._next_progress = 0.0
         self._work_est = 1e-4
         self._cpu0 = None
         self._wall0 = None
@@ -468,6 +471,7 @@ class SimulatorNode(Node):
         self._wall0 = self._t0
         self._cpu0 = time.process_time()
         self._next_diag = self._t0 + 1.0 / self.cfg.diagnostics_rate_hz
+        self._next_progress = self._t0 + PROGRESS_PERIOD_S
 
     def _spin(self, executor, timeout: float) -> None:
         executor.spin_once(timeout_sec=max(0.0, timeout))
@@ -646,6 +650,14 @@ class SimulatorNode(Node):
         window = int(self.cfg.rate_hz / self.cfg.diagnostics_rate_hz)
         r = self.report(newest=window)
         g = r['guard']
+        if now >= self._next_progress and self._t0 is not None and not self.done:
+            self._next_progress = now + PROGRESS_PERIOD_S
+            of = f'/{self.n_steps} ({100.0 * self.k / self.n_steps:.0f} %)' if self.n_steps else ''
+            self.get_logger().info(
+                f'step {self.k}{of}: t = {self.plant.t:.1f} s, '
+                f'V = {3.6 * self.plant.speed():.1f} km/h, '
+                f'y_lead = {1e3 * self.plant.measure().y_lead:+.2f} mm, '
+                f'{r["loop_rate_hz"]:.0f} steps/s, fallback steps {g["fallback_steps"]}')
         st = DiagnosticStatus()
         st.name = f'{self.get_name()}: control loop'
         st.hardware_id = self.cfg.model
