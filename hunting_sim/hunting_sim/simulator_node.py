@@ -14,10 +14,10 @@ Per step k (t_k = k / rate_hz; docs/graph.md has the full contract):
    fallback, the passive damper force of the fail-safe;
 4. advance the plant one step (RK4 sub-steps), measure step k + 1 and pre-build its message.
 
-The real-time loop paces itself on absolute ``perf_counter`` deadlines (sleep to ~200 us before
-the deadline, then poll) and polls the executor it is given; it never relies on an executor
-timer. ``SimulatorNode.step(executor)`` runs one cycle, so a test can put this node and a
-controller node in one executor and drive both; ``main`` runs the node alone with an
+The real-time loop paces itself on absolute ``perf_counter`` deadlines (sleep to ~500 us before
+the deadline, poll to ~300 us, then busy-wait) and polls the executor it is given; it never
+relies on an executor timer. ``SimulatorNode.step(executor)`` runs one cycle, so a test can put
+this node and a controller node in one executor and drive both; ``main`` runs the node alone with an
 ``EventsExecutor``. Diagnostics (``diagnostic_msgs``) go out at ``diagnostics_rate_hz``.
 """
 
@@ -526,15 +526,17 @@ class SimulatorNode(Node):
             self._t0 += (now - deadline)
             deadline = now
             self.stats.break_chain()
-        # idle until ~200 us before the deadline, serving late commands, then poll
+        # idle in the executor until ~500 us before the deadline (serving late commands), poll
+        # it to ~300 us, then busy-wait: a spin_once can overshoot by 100 us or more, and an
+        # idle margin of 200 us left 0.5 % of the 1 kHz cycles late (0.1-0.2 % with 500/300)
         while True:
             now = time.perf_counter()
             rest = deadline - now
             if rest <= 0.0:
                 break
-            if rest > 3e-4:
-                self._spin(executor, rest - 2e-4 - SPIN_OVERSHOOT_S)
-            elif rest > 1.5e-4:
+            if rest > 6e-4:
+                self._spin(executor, rest - 5e-4 - SPIN_OVERSHOOT_S)
+            elif rest > 3e-4:
                 self._spin(executor, 0.0)
         t_pub = self._publish_state()
         # wait for the answer to k while the cycle's budget lasts
