@@ -16,6 +16,7 @@ import sys
 SUBCOMMAND_MODULES = [
     'hunting_analysis.study',  # hopf, branch, study
     'hunting_analysis.bag_cli',  # bag info|analyse|plot|repair
+    'hunting_analysis.conicity_cli',  # conicity: instantaneous <-> equivalent
 ]
 
 
