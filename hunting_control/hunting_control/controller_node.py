@@ -33,17 +33,23 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hunting_control.control_law import ControlGains, control_force
 from hunting_msgs.msg import ActuatorCommand, VehicleState
 
-__all__ = ['ControllerNode', 'CONTROL_QOS', 'main', 'validate_gain', 'validate_mode']
+__all__ = ['ControllerNode', 'CONTROL_QOS', 'CONTROL_PUB_QOS', 'main', 'validate_gain',
+           'validate_mode']
 
 # The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 1000. Depth 1000 = 1 s of
 # 1 kHz traffic: enough for a recorder or a controller hiccup to lose nothing, bounded memory.
 CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE)
+# Commands keep their history for late-matching transient-local readers (recorders); the
+# simulator's subscription is volatile (see hunting_sim.simulator_node.CONTROL_PUB_QOS).
+CONTROL_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 GAIN_NAMES = ('k1', 'c1', 'k2', 'k3', 'c3')
 GAIN_UNITS = {'k1': 'N/m', 'c1': 'N s/m', 'k2': 'N/m^2', 'k3': 'N/m^3', 'c3': 'N s^3/m^3'}
@@ -91,7 +97,8 @@ class ControllerNode(Node):
                 self.get_logger().warning(f'SCHED_FIFO {prio} refused ({exc})')
         self.commands_sent = 0
         self.states_received = 0
-        self._pub = self.create_publisher(ActuatorCommand, 'actuator_command', CONTROL_QOS)
+        self._pub = self.create_publisher(ActuatorCommand, 'actuator_command',
+                                          CONTROL_PUB_QOS)
         self._sub = self.create_subscription(VehicleState, 'vehicle_state', self._on_state,
                                              CONTROL_QOS)
         # warm-up: the first law evaluation and message conversion are slow (lazy imports,

@@ -41,7 +41,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from hunting_msgs.msg import ActuatorCommand, BogieState, VehicleState
@@ -55,11 +55,19 @@ from .params import STAGES, HV3Params, ParameterError, load_params
 from .plant import Measurement, Plant
 from .speed_profile import ConstantSpeed, DecelerationProfile, RampSpeed, SpeedProfile
 
-__all__ = ['SimulatorNode', 'SimConfig', 'ConfigError', 'CONTROL_QOS', 'build_setup', 'main']
+__all__ = ['SimulatorNode', 'SimConfig', 'ConfigError', 'CONTROL_QOS', 'CONTROL_PUB_QOS',
+           'build_setup', 'main']
 
 # The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 1000 (1 s at 1 kHz).
+# Subscriptions are volatile (a controller or the simulator must never act on old samples);
+# the publishers keep their last 1000 samples for late-matching transient-local readers
+# (recorders): DDS discovery can complete on the writer's side before the reader's, and a
+# volatile reader loses what was sent in that window.
 CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE)
+CONTROL_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -342,7 +350,7 @@ class SimulatorNode(Node):
         self._t_run_end = None
         self._cpu_run_end = None
 
-        self.state_pub = self.create_publisher(VehicleState, 'vehicle_state', CONTROL_QOS)
+        self.state_pub = self.create_publisher(VehicleState, 'vehicle_state', CONTROL_PUB_QOS)
         self.clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
                           if not self.realtime else None)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAG_QOS)

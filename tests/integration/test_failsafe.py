@@ -138,11 +138,14 @@ def test_killed_controller_triggers_fallback_within_watchdog(tmp_path, ros_env):
         ex = executor_with(ctx, rec)
         ctl = start_node('controller', ros_env, tmp_path / 'controller.log', k1=2.0e6,
                          c1=5.0e4)
+        # the recorder must hear the controller's commands: wait until it matched it
+        assert spin_until(ex, lambda: rec.cmd_sub.get_publisher_count() >= 1, 30.0)
         sim = start_node('simulator', ros_env, tmp_path / 'simulator.log',
                          clock_mode='realtime', duration_s=n / 1000.0, speed_kmh=380.0,
                          watchdog_s=watchdog, wait_for_subscribers=2, report_file=str(report))
         try:
-            assert spin_until(ex, lambda: len(rec.states) > 1000, 30.0), 'run did not start'
+            assert spin_until(ex, lambda: len(rec.states) > 1000 and rec.commands, 30.0), \
+                'run did not start'
             ctl.send_signal(signal.SIGKILL)
             ctl.wait(timeout=5.0)
             t0 = time.monotonic()

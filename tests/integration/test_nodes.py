@@ -1,6 +1,6 @@
 """The simulator and controller nodes in one process, one executor, real DDS (isolated domain).
 
-* both nodes (and a recorder) in one EventsExecutor, lockstep: the graph reproduces the offline
+* both nodes (and a recorder) in one executor, lockstep: the graph reproduces the offline
   closed loop (the final state bit for bit, every published state to 1e-9 relative);
 * a gain change at run time takes effect on the very next command;
 * the controller's parameter callback refuses bad values with a reason and keeps the old ones;

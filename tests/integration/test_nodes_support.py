@@ -15,13 +15,19 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
-from rclpy.experimental import EventsExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hunting_msgs.msg import ActuatorCommand, VehicleState
 
 QOS = 100
+# The test's recorder reads like the project's recorder: transient-local, so samples sent while
+# DDS discovery was still completing on its side are delivered once it matches.
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @contextlib.contextmanager
@@ -40,7 +46,10 @@ def params(**kw) -> list[Parameter]:
 
 
 def executor_with(ctx, *nodes):
-    ex = EventsExecutor(context=ctx)
+    # SingleThreadedExecutor, not EventsExecutor: the latter occasionally lost samples (2 states
+    # of 3000 in the killed-controller test, ~1 run in 4) while the DDS reader still held them;
+    # the tests' recorder must lose nothing, and the reader's depth absorbs its slower pace.
+    ex = SingleThreadedExecutor(context=ctx)
     for n in nodes:
         ex.add_node(n)
     return ex
@@ -63,9 +72,9 @@ class Recorder(Node):
         self.states: list[tuple] = []
         self.commands: dict[int, list[float]] = {}
         self.command_order: list[int] = []
-        self.create_subscription(VehicleState, 'vehicle_state', self._on_state, QOS)
+        self.create_subscription(VehicleState, 'vehicle_state', self._on_state, RECORD_QOS)
         self.cmd_sub = self.create_subscription(ActuatorCommand, 'actuator_command',
-                                                self._on_cmd, QOS)
+                                                self._on_cmd, RECORD_QOS)
         self.diagnostics: list[dict] = []
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
 

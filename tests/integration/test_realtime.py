@@ -32,6 +32,8 @@ def test_realtime_runs_at_the_set_rate(tmp_path, ros_env, rate_hz):
         ex = executor_with(ctx, rec)
         ctl = start_node('controller', ros_env, tmp_path / 'controller.log', k1=2.0e6,
                          c1=5.0e4)
+        # the recorder must hear command 0 too: wait until it matched the controller
+        assert spin_until(ex, lambda: rec.cmd_sub.get_publisher_count() >= 1, 30.0)
         sim = start_node('simulator', ros_env, tmp_path / 'simulator.log',
                          clock_mode='realtime', rate_hz=rate_hz, duration_s=duration,
                          wait_for_subscribers=2, report_file=str(report))
