@@ -422,6 +422,8 @@ class SimulatorNode(Node):
         return t
 
     def _on_command(self, msg: ActuatorCommand) -> None:
+        if self.finished:  # the run is over: an answer to the last state is neither applied
+            return         # nor counted (the end-of-run report is already written)
         now = time.perf_counter()
         seq = int(msg.seq)
         if self._answered < seq <= self._published:

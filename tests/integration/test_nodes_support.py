@@ -20,12 +20,15 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from hunting_control.controller_node import CONTROL_PUB_QOS
 from hunting_msgs.msg import ActuatorCommand, VehicleState
 
 QOS = 100
 # The test's recorder reads like the project's recorder: transient-local, so samples sent while
-# DDS discovery was still completing on its side are delivered once it matches.
-RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+# DDS discovery was still completing on its side are delivered once it matches. Its own queue
+# holds a whole test run: in one SingleThreadedExecutor with the nodes, its callbacks can wait
+# until the run ends, and a 1000-deep queue then dropped state 0 of 1001.
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -112,7 +115,8 @@ class ScriptedController(Node):
     def __init__(self, context, script, name: str = 'scripted_controller'):
         super().__init__(name, context=context)
         self.script = script
-        self.pub = self.create_publisher(ActuatorCommand, 'actuator_command', QOS)
+        # the writer QoS of the real controller (transient-local: the recorder reads that way)
+        self.pub = self.create_publisher(ActuatorCommand, 'actuator_command', CONTROL_PUB_QOS)
         self.create_subscription(VehicleState, 'vehicle_state', self._on_state, QOS)
 
     def _on_state(self, m: VehicleState) -> None:
