@@ -33,23 +33,13 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hunting_control.control_law import ControlGains, control_force
+from hunting_control.qos import CONTROL_PUB_QOS, CONTROL_QOS
 from hunting_msgs.msg import ActuatorCommand, VehicleState
 
 __all__ = ['ControllerNode', 'CONTROL_QOS', 'CONTROL_PUB_QOS', 'main', 'validate_gain',
            'validate_mode']
-
-# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 1000. Depth 1000 = 1 s of
-# 1 kHz traffic: enough for a recorder or a controller hiccup to lose nothing, bounded memory.
-CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                         reliability=ReliabilityPolicy.RELIABLE)
-# Commands keep their history for late-matching transient-local readers (recorders); the
-# simulator's subscription is volatile (see hunting_sim.simulator_node.CONTROL_PUB_QOS).
-CONTROL_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 GAIN_NAMES = ('k1', 'c1', 'k2', 'k3', 'c3')
 GAIN_UNITS = {'k1': 'N/m', 'c1': 'N s/m', 'k2': 'N/m^2', 'k3': 'N/m^3', 'c3': 'N s^3/m^3'}

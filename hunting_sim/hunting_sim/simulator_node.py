@@ -41,9 +41,10 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from hunting_control.qos import CONTROL_PUB_QOS, CONTROL_QOS
 from hunting_msgs.msg import ActuatorCommand, BogieState, VehicleState
 
 from .actuator import ActuatorModel
@@ -58,16 +59,8 @@ from .speed_profile import ConstantSpeed, DecelerationProfile, RampSpeed, SpeedP
 __all__ = ['SimulatorNode', 'SimConfig', 'ConfigError', 'CONTROL_QOS', 'CONTROL_PUB_QOS',
            'build_setup', 'main']
 
-# The control loop's QoS (docs/graph.md, 'QoS'): reliable, keep-last 1000 (1 s at 1 kHz).
-# Subscriptions are volatile (a controller or the simulator must never act on old samples);
-# the publishers keep their last 1000 samples for late-matching transient-local readers
-# (recorders): DDS discovery can complete on the writer's side before the reader's, and a
-# volatile reader loses what was sent in that window.
-CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                         reliability=ReliabilityPolicy.RELIABLE)
-CONTROL_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The control loop's QoS (CONTROL_QOS, CONTROL_PUB_QOS) is hunting_control.qos: one definition
+# for both nodes. /clock and /diagnostics:
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from hunting_control.controller_node import CONTROL_PUB_QOS
+from hunting_control.qos import CONTROL_PUB_QOS
 from hunting_msgs.msg import ActuatorCommand, VehicleState
 
 QOS = 100
