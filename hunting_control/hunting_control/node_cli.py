@@ -182,6 +182,9 @@ def run_node(argv: list[str], name: str, parameters: dict, summary: str, example
         return 0
     import rclpy
     from rclpy.executors import ExternalShutdownException
+
+    from hunting_control.realtime import set_timer_slack
+    set_timer_slack()  # before rclpy.init: the DDS threads created from here inherit it
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # noqa: BLE001 - rcl's argument errors: one line, no traceback

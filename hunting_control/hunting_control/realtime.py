@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ['set_realtime_priority', 'validate_realtime_priority']
+__all__ = ['set_realtime_priority', 'set_timer_slack', 'validate_realtime_priority']
 
 
 def validate_realtime_priority(value) -> str:
@@ -17,6 +17,20 @@ def validate_realtime_priority(value) -> str:
         return (f'realtime_priority: must be 0 (off) or a SCHED_FIFO priority 1-99, got '
                 f'{value!r}')
     return ''
+
+
+def set_timer_slack(ns: int = 1) -> bool:
+    """Timer slack of the calling thread (and of the threads it creates after this) to ``ns``
+    nanoseconds; True on success. Linux lets every sleep of a normally scheduled thread end up
+    to 50 us late by default so that wake-ups coalesce; the 1 kHz loop sleeps until 200 us
+    before its deadlines, and that slack was most of a wait's 80 us median overshoot (36 us
+    with 1 ns, docs/reliability.md). SCHED_FIFO threads have no slack anyway."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(29, int(ns), 0, 0, 0) == 0  # PR_SET_TIMERSLACK
+    except (OSError, AttributeError):
+        return False
 
 
 def set_realtime_priority(priority: int, lock_memory: bool = True) -> str:

@@ -13,11 +13,12 @@ Per step k (t_k = k / rate_hz):
 4. the plant advances one step; ``transport.prepare(measurement, fallback)`` builds the next
    message.
 
-The real-time loop paces itself on absolute ``perf_counter`` deadlines (sleep to ~500 us before
-the deadline, poll to ~300 us, then busy-wait) and polls the transport; it never relies on an
-executor timer. The transport is anything with ``prepare(measurement, fallback)``,
-``publish(k)``, ``spin(timeout)``, ``ok()``, ``log(level, text)`` and ``diagnostics()``: the ROS
-node (simulator_node.py), or any other carrier of the same protocol.
+The real-time loop paces itself on absolute ``perf_counter`` deadlines (sleep in the transport
+until ``WAKE_MARGIN_S`` before a deadline or the end of the command budget, then poll it); it
+never relies on an executor timer. The transport is anything with
+``prepare(measurement, fallback)``, ``publish(k)``, ``spin(timeout)``, ``ok()``,
+``log(level, text)`` and ``diagnostics()``: the ROS node (simulator_node.py), or any other
+carrier of the same protocol.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from .loop_stats import LoopStats
 from .plant import Measurement, Plant
 from .sim_config import SimConfig, build_setup
 
-__all__ = ['SimulationLoop', 'LOST_PROBE_S', 'PROGRESS_PERIOD_S', 'SPIN_OVERSHOOT_S',
+__all__ = ['SimulationLoop', 'LOST_PROBE_S', 'PROGRESS_PERIOD_S', 'WAKE_MARGIN_S',
            'report_json']
 
 # After a lockstep timeout the simulator stops waiting the full timeout on every step: it waits
@@ -46,9 +47,10 @@ __all__ = ['SimulationLoop', 'LOST_PROBE_S', 'PROGRESS_PERIOD_S', 'SPIN_OVERSHOO
 LOST_PROBE_S = 0.002
 # A progress line on the log this often (wall clock), so a long run is visibly alive.
 PROGRESS_PERIOD_S = 10.0
-# EventsExecutor.spin_once(timeout) returns ~70-90 us after the timeout (and costs ~70 us
-# even with timeout 0) in this rclpy build: the loop budgets for it.
-SPIN_OVERSHOOT_S = 1e-4
+# A sleeping wait (the transport's spin(timeout)) ends 30-90 us after its timeout typically and
+# 150 us or more in 1 of 1000 on this class of machine (docs/reliability.md, 'The idle 1 kHz
+# loop'): the real-time loop sleeps until this long before a deadline and polls the rest.
+WAKE_MARGIN_S = 2e-4
 RING = 8192  # publish times kept per seq (round trips and real-time staleness)
 
 
@@ -233,29 +235,25 @@ class SimulationLoop:
             self._t0 += (now - deadline)
             deadline = now
             self.stats.break_chain()
-        # idle in the transport until ~500 us before the deadline (serving late commands), poll
-        # it to ~300 us, then busy-wait: a spin can overshoot by 100 us or more, and an idle
-        # margin of 200 us left 0.5 % of the 1 kHz cycles late (0.1-0.2 % with 500/300)
+        # idle (sleep in the transport, serving late commands) until WAKE_MARGIN_S before the
+        # deadline, then poll it: a sleep can end 100 us or more after its timeout
         while True:
             now = time.perf_counter()
             rest = deadline - now
             if rest <= 0.0:
                 break
-            if rest > 6e-4:
-                self.transport.spin(rest - 5e-4 - SPIN_OVERSHOOT_S)
-            elif rest > 3e-4:
-                self.transport.spin(0.0)
+            self.transport.spin(rest - WAKE_MARGIN_S if rest > WAKE_MARGIN_S else 0.0)
         t_pub = self._publish()
-        # wait for the answer to k while the cycle's budget lasts
-        budget_end = (deadline + period - self._work_est - min(1e-4, 0.1 * period)
-                      - SPIN_OVERSHOOT_S)
+        # wait for the answer to k while the cycle's budget lasts (the same sleep, then poll)
+        budget_end = deadline + period - self._work_est - min(1e-4, 0.1 * period)
         if self.n_act:
             while self._answered < k:
                 now = time.perf_counter()
-                if now >= budget_end:
+                rest = budget_end - now
+                if rest <= 0.0:
                     self.stats.missed()
                     break
-                self.transport.spin(budget_end - now)
+                self.transport.spin(rest - WAKE_MARGIN_S if rest > WAKE_MARGIN_S else 0.0)
         t_sel = time.perf_counter()
         self._apply_and_advance(t_sel)
         t_end = time.perf_counter()

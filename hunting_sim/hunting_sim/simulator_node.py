@@ -23,6 +23,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.type_support import check_for_type_support
 from rosgraph_msgs.msg import Clock
 
 from hunting_control.node_cli import run_node
@@ -43,6 +44,10 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE)
+# The executor (parameter services, graph events) is served every SERVICE_PERIOD_S, from a
+# command wait of at least SERVICE_MIN_WAIT_S (spin_once(0) costs ~70 us)
+SERVICE_PERIOD_S = 0.02
+SERVICE_MIN_WAIT_S = 3e-4
 _LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
            'ERROR': DiagnosticStatus.ERROR}
 
@@ -69,18 +74,22 @@ class SimulatorNode(Node):
         self.clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
                           if not realtime else None)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAG_QOS)
-        self.cmd_sub = self.create_subscription(ActuatorCommand, 'actuator_command',
-                                                self._on_command, CONTROL_QOS)
-        # The commands with their writer's GID (fault 'stranger', docs/reliability.md): this
-        # rclpy's EventsExecutor fails on callbacks that take the message info ("SystemError:
-        # null argument"), so cmd_sub (message only, in the executor) is the wake-up and
-        # this second reader, outside the executor, is taken from with the info. Depth 10: a
-        # stranger's flood must not push the controller's command out of the queue.
-        self._cmd_take = _rclpy.Subscription(
+        # The commands are taken straight from their reader, each with its writer's GID (one
+        # controller obeyed: fault 'stranger', docs/reliability.md), and waited for on a wait
+        # set of that reader alone, not through the executor: an executor's spin_once costs
+        # ~70 us and returned 0.1-3.6 ms after its timeout in 12 % of the 1 kHz cycles' answer
+        # waits, the main source of late cycles (docs/reliability.md, 'The idle 1 kHz loop').
+        # (This rclpy's EventsExecutor cannot call a subscription callback that takes the
+        # message info either: "SystemError: null argument".) Depth 10: a stranger's flood
+        # must not push the controller's command out of the queue.
+        check_for_type_support(ActuatorCommand)  # what create_subscription does first
+        self._cmd_reader = _rclpy.Subscription(
             self.handle, ActuatorCommand, 'actuator_command',
             QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE).get_c_qos_profile(), None)
-        self._taken_ahead = 0
+        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self.context.handle)
+        self._shares_executor = False
+        self._next_service = 0.0
         self._msg = VehicleState()
         self._msg.header.frame_id = self.cfg.model
         self._clock_msg = Clock()
@@ -133,9 +142,32 @@ class SimulatorNode(Node):
         self.state_pub.publish(self._msg)
 
     def spin(self, timeout: float) -> None:
-        self._executor.spin_once(timeout_sec=max(0.0, timeout))
-        if self._drain_commands():  # a sample whose wake-up was coalesced (depth 1)
-            self._taken_ahead = min(10, self._taken_ahead + 1)
+        """Wait up to ``timeout`` s for commands and hand every one to the loop. The executor
+        (parameter services, other callbacks) is served without waiting every
+        SERVICE_PERIOD_S, when the wait leaves time for it."""
+        ex = self._executor
+        if self._shares_executor:
+            # another node in this executor (a test driving simulator and controller in one
+            # process): it must run for the answer to come, so spin it in short slices
+            ex.spin_once(timeout_sec=min(max(0.0, timeout), 2e-4))
+            self._take_commands()
+            return
+        now = time.perf_counter()
+        if timeout >= SERVICE_MIN_WAIT_S and now >= self._next_service:
+            ex.spin_once(timeout_sec=0.0)
+            self._next_service = now + SERVICE_PERIOD_S
+            timeout -= time.perf_counter() - now
+        if self._take_commands() == 0 and timeout > 0.0:
+            ws = self._wait_set
+            ws.clear_entities()
+            ws.add_subscription(self._cmd_reader)
+            # in slices of at most 50 ms, so that a shutdown is seen (the caller checks ok())
+            ws.wait(int(min(timeout, 0.05) * 1e9))
+            self._take_commands()
+
+    def _use_executor(self, executor) -> None:
+        self._executor = executor
+        self._shares_executor = len(executor.get_nodes()) > 1
 
     def ok(self) -> bool:
         return self.context.ok()
@@ -164,22 +196,8 @@ class SimulatorNode(Node):
         arr.status = [st]
         self.diag_pub.publish(arr)
 
-    def _on_command(self, _wake: ActuatorCommand) -> None:
-        # take every command the GID-carrying reader holds. It receives the same samples as
-        # the wake-up reader, within microseconds: when this wake-up's sample was not taken
-        # ahead by an earlier drain, wait up to 2 ms for it
-        n = self._drain_commands()
-        if n == 0:
-            if self._taken_ahead > 0:
-                self._taken_ahead -= 1
-                return
-            t_end = time.perf_counter() + 2e-3
-            while n == 0 and time.perf_counter() < t_end:
-                n = self._drain_commands()
-        self._taken_ahead = min(10, self._taken_ahead + max(0, n - 1))
-
-    def _drain_commands(self) -> int:
-        take = self._cmd_take.take_message
+    def _take_commands(self) -> int:
+        take = self._cmd_reader.take_message
         n = 0
         while (got := take(ActuatorCommand, False)) is not None:
             msg, info = got
@@ -190,14 +208,15 @@ class SimulatorNode(Node):
     def lookup_publisher(self, key: bytes) -> tuple[str | None, bool]:
         """(fully qualified node name or None, still in the graph) of the actuator_command
         writer with GID ``key`` (CommandSources' view of the ROS graph)."""
-        for info in self.get_publishers_info_by_topic(self.cmd_sub.topic_name):
+        for info in self.get_publishers_info_by_topic(self._cmd_reader.get_topic_name()):
             if gid_key(info.endpoint_gid) == key:
                 ns = info.node_namespace.rstrip('/')
                 return (f'{ns}/{info.node_name}' if info.node_name else None), True
         return None, False
 
     def destroy_node(self):
-        self._cmd_take.destroy_when_not_in_use()
+        self._wait_set.destroy_when_not_in_use()
+        self._cmd_reader.destroy_when_not_in_use()
         return super().destroy_node()
 
     @property
@@ -210,7 +229,7 @@ class SimulatorNode(Node):
     def wait_for_graph(self, executor, timeout_s: float | None = None) -> bool:
         """Wait for ``wait_for_subscribers`` subscribers on vehicle_state, then (up to 2 s) for
         a command publisher. Returns False on shutdown or timeout."""
-        self._executor = executor
+        self._use_executor(executor)
         want = self.cfg.wait_for_subscribers
         t_start = time.monotonic()
         if want > 0:
@@ -223,7 +242,7 @@ class SimulatorNode(Node):
             self.spin(0.02)
         if want > 0 or self.n_act:
             t1 = time.monotonic()
-            while self.cmd_sub.get_publisher_count() < 1 and time.monotonic() - t1 < 2.0:
+            while self._cmd_reader.get_publisher_count() < 1 and time.monotonic() - t1 < 2.0:
                 if not self.context.ok():
                     return False
                 self.spin(0.02)
@@ -233,7 +252,7 @@ class SimulatorNode(Node):
                 self.spin(0.02)
         self._preset_controller()
         # lockstep waits for answers when there are actuators to command or a controller
-        self.loop.wait_commands = self.n_act > 0 or self.cmd_sub.get_publisher_count() > 0
+        self.loop.wait_commands = self.n_act > 0 or self._cmd_reader.get_publisher_count() > 0
         return True
 
     def _preset_controller(self) -> None:
@@ -241,7 +260,7 @@ class SimulatorNode(Node):
         is matched before step 0, it is the one obeyed (CommandSources.preset)."""
         want = self.cfg.controller_node_name
         infos = []
-        for i in self.get_publishers_info_by_topic(self.cmd_sub.topic_name):
+        for i in self.get_publishers_info_by_topic(self._cmd_reader.get_topic_name()):
             name = f'{i.node_namespace.rstrip("/")}/{i.node_name}' if i.node_name else None
             if not want or name_matches(want, name):
                 infos.append((i.endpoint_gid, name))
@@ -255,7 +274,8 @@ class SimulatorNode(Node):
 
     def step(self, executor) -> bool:
         """One cycle (publish state k, collect the answer, apply, advance). False when done."""
-        self._executor = executor
+        if executor is not self._executor:
+            self._use_executor(executor)
         more = self.loop.step()
         if not more and self.loop.finished and not getattr(self, '_reported', False):
             self._end_of_run()
