@@ -23,6 +23,7 @@ from .cli_args import (
     key_value,
     model_from_args,
     number,
+    output_directory,
     speed_range,
 )
 
@@ -314,7 +315,7 @@ def register(subparsers) -> None:
     p.add_argument('--pade', type=integer('--pade', 1, 8, 'docs/sweeps.md: the V_H error '
                                           'table'), default=6,
                    help='order of the Pade approximant of the delay (--tau > 0)')
-    p.add_argument('--out', default='branch-out', help='output directory')
+    p.add_argument('--out', type=output_directory(), default='branch-out', help='output directory')
     p.add_argument('--mesh', type=integer('--mesh', 10, 400, 'fewer cannot resolve a '
                                           'flange-limited cycle, more take minutes per point'),
                    default=60, help='collocation mesh intervals')
@@ -323,7 +324,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser('study', help="the paper's studies: paper (HV3), full-vehicle",
                               description=STUDY_DOC)
     p.add_argument('which', choices=('paper', 'full-vehicle'), help='the study to run')
-    p.add_argument('--out', default=None, help='output directory (default study-<which>)')
+    p.add_argument('--out', type=output_directory(), default=None,
+                   help='output directory (default study-<which>)')
     p.add_argument('--params', metavar='FILE', default=None,
                    help="the model's parameter YAML (default: the packaged set)")
     p.add_argument('--set', metavar='KEY=VALUE', action='append', type=key_value, default=[],

@@ -18,6 +18,7 @@ from pathlib import Path
 from hunting_control.exit_codes import epilog
 
 from . import exit_codes
+from .cli_args import output_directory
 
 # the project's one exit-code table (hunting_control.exit_codes); for the bag commands: 3 =
 # a gate failed (replay: a force difference above --tolerance-n, answers missing or of the
@@ -301,7 +302,7 @@ def _report_options(q) -> None:
     q.add_argument("--threshold", type=_threshold_mm, default=0.5, metavar="MM",
                    help="decay threshold on |y_lead|, mm; finite, > 0, <= 10 (default "
                         "%(default)s)")
-    q.add_argument("--out", default=None, metavar="DIR",
+    q.add_argument("--out", type=output_directory(), default=None, metavar="DIR",
                    help="write report.md, the figures and metrics.json here (default: none)")
     q.add_argument("--json", action="store_true", help="print the result as JSON")
 
@@ -382,7 +383,7 @@ def register(subparsers) -> None:
     q.add_argument("--tolerance-n", type=_tolerance, default=0.0, metavar="F",
                    help="largest force difference that passes, N (default %(default)s: the "
                         "commands must be identical)")
-    q.add_argument("--out", default=None, metavar="DIR",
+    q.add_argument("--out", type=output_directory(), default=None, metavar="DIR",
                    help="output directory (default runs/replay-<date>)")
     q.add_argument("--json", action="store_true", help="print the result as JSON")
     q.set_defaults(func=_cmd_replay)

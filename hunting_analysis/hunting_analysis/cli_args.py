@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from pathlib import Path
 
 from hunting_control.exit_codes import USAGE, epilog
 from hunting_sim.checks import number_in
@@ -83,6 +84,26 @@ def integer(name: str, lo: int, hi: int, why: str = ''):
             raise argparse.ArgumentTypeError(f'must be an integer in [{lo}, {hi}]'
                                              f'{" (" + why + ")" if why else ""}, got {v}')
         return v
+    parse.__name__ = name
+    return parse
+
+
+def output_directory(name: str = '--out'):
+    """argparse type: a directory to write results into, created when it is missing. Refused
+    before anything runs (so that a refused run writes nothing): an empty path, or a path
+    that is, or lies under, something other than a directory."""
+    def parse(text):
+        if not text.strip():
+            raise argparse.ArgumentTypeError('must be a directory path, got an empty one')
+        p = Path(text).expanduser()
+        for q in [p, *p.parents]:
+            if q.exists():
+                if not q.is_dir():
+                    what = 'is' if q == p else f'lies under {str(q)!r}, which is'
+                    raise argparse.ArgumentTypeError(
+                        f'{text!r} {what} a file, not a directory')
+                break
+        return text
     parse.__name__ = name
     return parse
 

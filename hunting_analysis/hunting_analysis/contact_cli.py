@@ -24,6 +24,8 @@ import sys
 
 import numpy as np
 
+from .cli_args import output_directory
+
 _AMPLITUDES_MM = np.arange(1.0, 6.01, 0.5)
 
 
@@ -161,7 +163,7 @@ def register(subparsers) -> None:
     p.add_argument('--json', action='store_true',
                    help='machine-readable result on stdout (equivalent_conicity, delta_r, '
                         'model_table)')
-    p.add_argument('--out', metavar='DIR',
+    p.add_argument('--out', type=output_directory(), metavar='DIR',
                    help='write contact.png/.svg, conicity.csv (y_m, lambda_e for --conicity) and '
                         'delta_r.csv into DIR')
     p.set_defaults(func=_cmd)

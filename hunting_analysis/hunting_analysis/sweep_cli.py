@@ -9,7 +9,7 @@ import os
 
 from hunting_control.exit_codes import CHECK_FAILED, NO_RESULT, OK
 
-from .cli_args import UsageError, integer, number
+from .cli_args import UsageError, integer, number, output_directory
 
 SWEEP_DOC = """Maps of the critical speeds over a grid of gains, wear stages, actuator delay
 and lag, force limit and model parameters (docs/sweeps.md). SPEC.yaml names the model, the
@@ -115,7 +115,8 @@ def register(subparsers) -> None:
     p.add_argument('spec', metavar='SPEC.yaml', help="the sweep spec (or 'plot' RESULT)")
     p.add_argument('result', nargs='?', default=None, metavar='RESULT',
                    help='plot: a sweep directory or its results.parquet%(default).0s')
-    p.add_argument('--out', default=None, help='output directory (default: <spec>-sweep; plot: '
+    p.add_argument('--out', type=output_directory(), default=None,
+                   help='output directory (default: <spec>-sweep; plot: '
                    "the result's directory%(default).0s)")
     p.add_argument('--scheduler', metavar='ADDRESS', default=None,
                    help='an existing Dask scheduler, e.g. tcp://HOST:8786 (default: a local '

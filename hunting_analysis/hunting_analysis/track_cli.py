@@ -27,7 +27,14 @@ import sys
 
 import numpy as np
 
-from .cli_args import add_model_arguments, describe_model, integer, model_from_args, number
+from .cli_args import (
+    add_model_arguments,
+    describe_model,
+    integer,
+    model_from_args,
+    number,
+    output_directory,
+)
 
 __all__ = ['register', 'track_deceleration', 'onset_of']
 
@@ -188,7 +195,7 @@ def register(subparsers) -> None:
     g.add_argument('--y0-mm', type=number('--y0-mm', 0.0, 8.0, 'mm'), default=0.0,
                    help='initial displacement of the guiding wheelset [mm] (the track '
                         'excites the vehicle anyway)')
-    g.add_argument('--out', metavar='DIR', default=None,
+    g.add_argument('--out', type=output_directory(), metavar='DIR', default=None,
                    help='write DIR/track_run.png and .svg: frame acceleration and sliding rms '
                         'against speed, limits, onset (default: no figure)')
     g.add_argument('--bogie-mass-t', type=number('--bogie-mass-t', 0.1, 60.0, 't'),
