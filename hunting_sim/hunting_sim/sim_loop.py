@@ -14,7 +14,8 @@ Per step k (t_k = k / rate_hz):
    message.
 
 The real-time loop paces itself on absolute ``perf_counter`` deadlines (sleep in the transport
-until ``WAKE_MARGIN_S`` before a deadline or the end of the command budget, then poll it); it
+until ``IDLE_WAKE_MARGIN_S`` before a deadline or ``ANSWER_WAKE_MARGIN_S`` before the end of
+the command budget, then poll it); it
 never relies on an executor timer. The transport is anything with
 ``prepare(measurement, fallback)``, ``publish(k)``, ``spin(timeout)``, ``ok()``,
 ``log(level, text)`` and ``diagnostics()``: the ROS node (simulator_node.py), or any other
@@ -39,7 +40,8 @@ from .loop_stats import LoopStats
 from .plant import Measurement, Plant
 from .sim_config import SimConfig, build_setup
 
-__all__ = ['SimulationLoop', 'LOST_PROBE_S', 'PROGRESS_PERIOD_S', 'WAKE_MARGIN_S',
+__all__ = ['SimulationLoop', 'LOST_PROBE_S', 'PROGRESS_PERIOD_S', 'IDLE_WAKE_MARGIN_S',
+           'ANSWER_WAKE_MARGIN_S',
            'report_json']
 
 # After a lockstep timeout the simulator stops waiting the full timeout on every step: it waits
@@ -48,9 +50,13 @@ LOST_PROBE_S = 0.002
 # A progress line on the log this often (wall clock), so a long run is visibly alive.
 PROGRESS_PERIOD_S = 10.0
 # A sleeping wait (the transport's spin(timeout)) ends 30-90 us after its timeout typically and
-# 150 us or more in 1 of 1000 on this class of machine (docs/reliability.md, 'The idle 1 kHz
-# loop'): the real-time loop sleeps until this long before a deadline and polls the rest.
-WAKE_MARGIN_S = 2e-4
+# 150 us or more in 1 of 1000 on this class of machine, and much later when a VM's host has
+# descheduled the idle vCPU (docs/reliability.md, 'The idle 1 kHz loop'): the real-time loop
+# sleeps until IDLE_WAKE_MARGIN_S before a deadline and polls the rest (the vCPU stays awake);
+# it waits for the answer the same way, polling only the last ANSWER_WAKE_MARGIN_S of the
+# budget (polling longer takes the core from the threads that deliver the answer).
+IDLE_WAKE_MARGIN_S = 5e-4
+ANSWER_WAKE_MARGIN_S = 2e-4
 RING = 8192  # publish times kept per seq (round trips and real-time staleness)
 
 
@@ -235,14 +241,15 @@ class SimulationLoop:
             self._t0 += (now - deadline)
             deadline = now
             self.stats.break_chain()
-        # idle (sleep in the transport, serving late commands) until WAKE_MARGIN_S before the
-        # deadline, then poll it: a sleep can end 100 us or more after its timeout
+        # idle (sleep in the transport, serving late commands) until IDLE_WAKE_MARGIN_S before
+        # the deadline, then poll it: a sleep can end 100 us or more after its timeout
+        margin = IDLE_WAKE_MARGIN_S
         while True:
             now = time.perf_counter()
             rest = deadline - now
             if rest <= 0.0:
                 break
-            self.transport.spin(rest - WAKE_MARGIN_S if rest > WAKE_MARGIN_S else 0.0)
+            self.transport.spin(rest - margin if rest > margin else 0.0)
         t_pub = self._publish()
         # wait for the answer to k while the cycle's budget lasts (the same sleep, then poll)
         budget_end = deadline + period - self._work_est - min(1e-4, 0.1 * period)
@@ -253,7 +260,8 @@ class SimulationLoop:
                 if rest <= 0.0:
                     self.stats.missed()
                     break
-                self.transport.spin(rest - WAKE_MARGIN_S if rest > WAKE_MARGIN_S else 0.0)
+                self.transport.spin(rest - ANSWER_WAKE_MARGIN_S
+                                    if rest > ANSWER_WAKE_MARGIN_S else 0.0)
         t_sel = time.perf_counter()
         self._apply_and_advance(t_sel)
         t_end = time.perf_counter()
