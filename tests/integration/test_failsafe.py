@@ -29,6 +29,7 @@ from test_nodes_support import (
     params,
     read_report,
     ros_context,
+    run_to_end,
     spin_until,
     start_node,
     stop,
@@ -209,11 +210,7 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
             assert spin_until(ex, lambda: 'standby: ready' in
                               (tmp_path / 'controller2.log').read_text(), 30.0)
             ctl2.send_signal(signal.SIGUSR1)
-            t0 = time.monotonic()
-            while sim.poll() is None and time.monotonic() - t0 < 60.0:
-                ex.spin_once(timeout_sec=0.05)
-            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
-            sim_rc = sim.wait(timeout=5.0)
+            sim_rc = run_to_end(ex, rec, sim, n)
         finally:
             stop(sim)
             stop(ctl)

@@ -10,7 +10,6 @@ recorded signal ("the graph adds nothing but transport"); measured: 0 (bit for b
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +22,7 @@ from test_nodes_support import (
     offline_run,
     read_report,
     ros_context,
+    run_to_end,
     spin_until,
     start_node,
     stop,
@@ -53,11 +53,7 @@ def test_lockstep_processes_reproduce_offline(tmp_path, ros_env):
                          params_file_ros=SIM_CONFIG / 'deceleration-lockstep.yaml',
                          duration_s=n / 1000.0, report_file=str(report))
         try:
-            t0 = time.monotonic()
-            while sim.poll() is None and time.monotonic() - t0 < 60.0:
-                ex.spin_once(timeout_sec=0.05)
-            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
-            sim_rc = sim.wait(timeout=5.0)
+            sim_rc = run_to_end(ex, rec, sim, n)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)
@@ -99,11 +95,7 @@ def test_full_vehicle_lockstep_processes_reproduce_offline(tmp_path, ros_env):
                          # plant saturates at 40 kN); the offline loop has no command limit
                          command_limit_n=1.0e9)
         try:
-            t0 = time.monotonic()
-            while sim.poll() is None and time.monotonic() - t0 < 60.0:
-                ex.spin_once(timeout_sec=0.05)
-            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
-            sim_rc = sim.wait(timeout=5.0)
+            sim_rc = run_to_end(ex, rec, sim, n)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)
@@ -158,11 +150,7 @@ def test_lockstep_on_irregular_track_with_profiles_reproduces_offline(tmp_path, 
                          wheel_profile='S1002', rail_profile='UIC60',
                          track_irregularity='german-low', track_seed=3)
         try:
-            t0 = time.monotonic()
-            while sim.poll() is None and time.monotonic() - t0 < 60.0:
-                ex.spin_once(timeout_sec=0.05)
-            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
-            sim_rc = sim.wait(timeout=5.0)
+            sim_rc = run_to_end(ex, rec, sim, n)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)

@@ -137,6 +137,17 @@ class ScriptedController(Node):
         self.pub.publish(c)
 
 
+def run_to_end(ex, rec, sim, n: int, timeout: float = 60.0) -> int:
+    """Spin ``ex`` (the recorder's executor) until the simulator process ``sim`` exits (at most
+    ``timeout`` s), then until ``rec`` holds all n + 1 states (state n is the end-of-run state);
+    returns the simulator's exit code."""
+    t0 = time.monotonic()
+    while sim.poll() is None and time.monotonic() - t0 < timeout:
+        ex.spin_once(timeout_sec=0.05)
+    spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
+    return sim.wait(timeout=5.0)
+
+
 def _exe(name: str, module: str) -> list[str]:
     path = shutil.which(name)
     return [path] if path else [sys.executable, '-m', module]

@@ -7,8 +7,6 @@ bench/results/realtime.json): only that real time means wall-clock pacing.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from test_nodes_support import (
@@ -16,6 +14,7 @@ from test_nodes_support import (
     executor_with,
     read_report,
     ros_context,
+    run_to_end,
     spin_until,
     start_node,
     stop,
@@ -40,11 +39,7 @@ def test_realtime_runs_at_the_set_rate(tmp_path, ros_env, rate_hz):
                          clock_mode='realtime', rate_hz=rate_hz, duration_s=duration,
                          wait_for_subscribers=2, report_file=str(report))
         try:
-            t0 = time.monotonic()
-            while sim.poll() is None and time.monotonic() - t0 < 40.0:
-                ex.spin_once(timeout_sec=0.05)
-            spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
-            sim_rc = sim.wait(timeout=5.0)
+            sim_rc = run_to_end(ex, rec, sim, n, timeout=40.0)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)
