@@ -123,19 +123,32 @@ def run_load(args) -> dict:
 
 
 def _progress(log: Path) -> list[dict]:
-    """The simulator's progress lines (every 10 s): wall stamp and the last window's on-time
-    share (a 1 s window every 10 s: six samples a minute)."""
+    """The simulator's progress lines (every 10 s): wall stamp, the loop rate of the last
+    10 s and the last diagnostics window's on-time share (a 1 s window every 10 s: six samples
+    a minute)."""
     rows = []
     for x in log.read_text().splitlines():
-        if '] step ' in x and 'on time (last window)' in x:
+        if ']: step ' in x and 'on time (last window)' in x:
             stamp = float(x.split('] [', 1)[1].split(']', 1)[0])
             share = float(x.rsplit('on time (last window) ', 1)[1].split(' %')[0]) / 100
-            rows.append({'stamp': stamp, 'on_time_share_window': share})
+            rate = float(x.rsplit(' steps/s', 1)[0].rsplit(', ', 1)[1])
+            rows.append({'stamp': stamp, 'steps_per_s': rate, 'on_time_share_window': share})
     if rows:
         t0 = rows[0]['stamp']
         for r in rows:
             r['minute'] = int((r['stamp'] - t0) // 60)
     return rows
+
+
+def per_minute(rows: list[dict]) -> list[dict]:
+    """Mean on-time share and loop rate per minute of the progress samples."""
+    out = {}
+    for r in rows:
+        out.setdefault(r['minute'], []).append(r)
+    return [{'minute': m, 'on_time_share': round(sum(r['on_time_share_window'] for r in v)
+                                                 / len(v), 4),
+             'steps_per_s': round(sum(r['steps_per_s'] for r in v) / len(v), 1)}
+            for m, v in sorted(out.items())]
 
 
 def run_soak(args) -> dict:
@@ -169,9 +182,14 @@ def run_soak(args) -> dict:
     t0 = time.monotonic()
     try:
         while procs['simulator'].poll() is None:
+            # CPU seconds of each process and the VM's steal time (the host's other tenants),
+            # so that a loop that degrades over the run can be told from a machine that does
             samples.append({'t_s': round(time.monotonic() - t0, 1),
                             'rss_mb': {k: round(p.memory_info().rss / 2**20, 1)
                                        for k, p in ps.items() if p.is_running()},
+                            'cpu_s': {k: round(sum(p.cpu_times()[:2]), 2)
+                                      for k, p in ps.items() if p.is_running()},
+                            'steal_s': round(getattr(psutil.cpu_times(), 'steal', 0.0), 2),
                             'load': os.getloadavg()})
             time.sleep(min(60.0, 6.0 * minutes))
     finally:
@@ -190,6 +208,7 @@ def run_soak(args) -> dict:
             'rss_start_mb': samples[0]['rss_mb'] if samples else None,
             'rss_end_mb': samples[-1]['rss_mb'] if samples else None,
             'samples': samples, 'progress': _progress(tmp / 'simulator.log'),
+            'per_minute': per_minute(_progress(tmp / 'simulator.log')),
             'on_time_share': r.get('on_time_share'), 'loop_rate_hz': r.get('loop_rate_hz'),
             'fallback_episodes': r.get('fallback_episodes', {}).get('episodes')}
 
