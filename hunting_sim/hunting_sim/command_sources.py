@@ -12,7 +12,11 @@ admitted publisher's commands are ever offered to ``CommandGuard``. Rules:
   plant is in fallback by then anyway), or, without a clock, has left the graph: a controller
   killed and restarted. DDS keeps a killed participant in the graph until its lease expires
   (20 s by default in Fast DDS), so silence, not the graph, is the test. While the obeyed
-  writer talks, a newcomer of the same name is a stranger (two nodes claiming one name).
+  writer talks, a newcomer of the same name is a stranger (two nodes claiming one name). A
+  writer is known by its name only once the graph names its node (rmw_fastrtps reports a
+  placeholder until the participant's node list arrives, usually milliseconds, once 1.4 s on
+  a loaded machine); until then its commands are not obeyed, and ``last_takeover_wait_s``
+  reports how long a takeover waited for that.
 * Every other writer is a **stranger**: its commands are dropped, counted per writer, and
   reported with the node name the ROS graph gives for it.
 
@@ -27,7 +31,30 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ['CommandSources', 'gid_key', 'name_matches']
+__all__ = ['CommandSources', 'gid_key', 'graph_node_name', 'name_matches']
+
+# What rmw_fastrtps names an endpoint whose participant's node list has not arrived yet (the
+# writer is discovered before the node): not a name. A restarted controller's first commands
+# come in that window; taken as a name, it made the restarted controller a stranger for good.
+_UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+_UNKNOWN_NAMESPACE = '_NODE_NAMESPACE_UNKNOWN_'
+# An unnamed writer is looked up again on each of its first commands (the graph usually names
+# it within milliseconds), then on every 8th: when the first ros_discovery_info sample is lost
+# it comes with the next heartbeat, 1.4 s later in one CI-like run (one lookup is a graph-cache
+# read, tens of microseconds; a writer the graph never names costs one per 8 commands).
+_EAGER_LOOKUPS = 200
+_LOOKUP_EVERY = 8
+
+
+def graph_node_name(namespace: str, node_name: str) -> str | None:
+    """'/ns/name' of a ROS graph endpoint's node; None while the graph does not know it."""
+    if not node_name or node_name == _UNKNOWN_NODE or namespace == _UNKNOWN_NAMESPACE:
+        return None
+    return f'{namespace.rstrip("/")}/{node_name}'
+
+
+def _look_again(count: int) -> bool:
+    return count < _EAGER_LOOKUPS or count % _LOOKUP_EVERY == 0
 
 
 def gid_key(gid) -> bytes | None:
@@ -63,6 +90,7 @@ def name_matches(wanted: str, node_name: str | None) -> bool:
 class _Writer:
     name: str | None
     commands: int = 0
+    first_seen: float | None = None
 
 
 @dataclass
@@ -81,6 +109,9 @@ class CommandSources:
     stranger_commands: int = 0
     obeyed_commands: int = 0
     anonymous: int = 0
+    # seconds from a restarted controller's first command to its takeover: the time the graph
+    # took to name its node (commands of an unnamed writer are not obeyed)
+    last_takeover_wait_s: float | None = None
     _now: float | None = None  # commands without a GID (an RMW that gives none): admitted
 
     def _look(self, key: bytes) -> tuple[str | None, bool]:
@@ -110,12 +141,12 @@ class CommandSources:
         if key == self.obeyed:
             self._last_obeyed = now
             self.obeyed_commands += 1
-            if self.controller_name is None and self.obeyed_commands % 256 == 0:
+            if self.controller_name is None and _look_again(self.obeyed_commands):
                 self.controller_name = self._look(key)[0]  # the graph may name it by now
             return True
         w = self.strangers.get(key)
         if w is not None:
-            if w.name is None and w.commands % 256 == 0:  # the graph may name it by now
+            if w.name is None and _look_again(w.commands):  # the graph may name it by now
                 w.name = self._look(key)[0]
             if not self._restarted(w.name):
                 w.commands += 1
@@ -125,13 +156,16 @@ class CommandSources:
         if self._may_take_over(name):
             if self.obeyed is not None:
                 self.switches += 1
+                seen = w.first_seen if w is not None else now
+                self.last_takeover_wait_s = (now - seen if now is not None and seen is not None
+                                             else None)
             self.obeyed = key
             self._last_obeyed = now
             if name is not None:
                 self.controller_name = name
             self.strangers.pop(key, None)
             return True
-        w = self.strangers.setdefault(key, _Writer(name))
+        w = self.strangers.setdefault(key, _Writer(name, first_seen=now))
         if w.name is None:
             w.name = name
         w.commands += 1
@@ -165,6 +199,7 @@ class CommandSources:
             'controller': self.controller_name or ('' if self.obeyed is None else '(unnamed)'),
             'controller_node_name': self.controller_node_name,
             'controller_switches': self.switches,
+            'last_takeover_wait_s': self.last_takeover_wait_s,
             'stranger_publishers': len(self.strangers),
             'stranger_commands': self.stranger_commands,
             'strangers': [{'node': w.name or '(unknown)', 'gid': k.hex(), 'commands': w.commands}

@@ -32,7 +32,7 @@ from hunting_control.qos import CONTROL_PUB_QOS, CONTROL_QOS
 from hunting_control.realtime import set_realtime_priority
 from hunting_msgs.msg import ActuatorCommand, BogieState, ParameterSnapshot, VehicleState
 
-from .command_sources import gid_key, name_matches
+from .command_sources import gid_key, graph_node_name, name_matches
 from .plant import Measurement
 from .sim_config import PARAMETERS, ConfigError, SimConfig, build_setup
 from .sim_loop import SimulationLoop, report_json
@@ -210,8 +210,7 @@ class SimulatorNode(Node):
         writer with GID ``key`` (CommandSources' view of the ROS graph)."""
         for info in self.get_publishers_info_by_topic(self._cmd_reader.get_topic_name()):
             if gid_key(info.endpoint_gid) == key:
-                ns = info.node_namespace.rstrip('/')
-                return (f'{ns}/{info.node_name}' if info.node_name else None), True
+                return graph_node_name(info.node_namespace, info.node_name), True
         return None, False
 
     def destroy_node(self):
@@ -261,7 +260,7 @@ class SimulatorNode(Node):
         want = self.cfg.controller_node_name
         infos = []
         for i in self.get_publishers_info_by_topic(self._cmd_reader.get_topic_name()):
-            name = f'{i.node_namespace.rstrip("/")}/{i.node_name}' if i.node_name else None
+            name = graph_node_name(i.node_namespace, i.node_name)
             if not want or name_matches(want, name):
                 infos.append((i.endpoint_gid, name))
         if len(infos) == 1 and self.loop.sources.preset(*infos[0]):

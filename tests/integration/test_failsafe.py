@@ -221,10 +221,6 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
     assert sim_rc == 0
     a = rec.array()
     assert a['seq'].astype(int).tolist() == list(range(n + 1)), 'the run must continue'
-    flagged = a['seq'][a['fallback'] > 0].astype(int)
-    first = int(flagged[flagged > last_cmd].min())
-    # fallback decided at step first - 1; state last_cmd went out at ~last_cmd * dt
-    delay = (first - 1 - last_cmd) * 1e-3
     new_cmds = sorted(k for k in rec.commands if k > last_cmd)
     assert new_cmds, 'the restarted controller never answered (too slow a start?)'
     first_new = new_cmds[0]
@@ -233,8 +229,18 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
     # active one step before the first recorded answer): the few steps before it are not
     # "nobody answers"
     discovery = 5
-    assert np.all(a['fallback'][(a['seq'] > first) & (a['seq'] <= first_new - discovery)] > 0), \
-        'in fallback while nobody answers'
+    # The kill episode starts after the last step that still ran on a command of the killed
+    # controller (a held command stays valid until the watchdog). Not "the first fallback
+    # after last_cmd": on a loaded machine a short stale episode can come just before the
+    # kill (CI saw one at step 1000, active again at 1001, the kill a few steps later).
+    silent = (a['seq'] > last_cmd) & (a['seq'] <= first_new - discovery)
+    still_active = a['seq'][silent & (a['fallback'] == 0)].astype(int)
+    first = int(still_active.max()) + 1 if still_active.size else last_cmd + 1
+    # fallback decided at step first - 1; state last_cmd went out at ~last_cmd * dt
+    delay = (first - 1 - last_cmd) * 1e-3
+    # i.e. no step between the watchdog's expiry and the new controller ran on a command
+    assert delay <= watchdog + 1e-3, \
+        f'active control {1e3 * delay:.0f} ms after the last answer (watchdog {watchdog} s)'
     back = a['seq'][(a['seq'] > first_new) & (a['fallback'] == 0)].astype(int)
     assert back.size, 'never back to active control'
     recovery = (int(back.min()) - 1 - first_new) * 1e-3
@@ -242,13 +248,21 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
           f'{1e3 * delay:.1f} ms after it (watchdog {1e3 * watchdog:g} ms); restarted '
           f'controller answered state {first_new} ({1e-3 * (first_new - last_cmd):.2f} s '
           f'later); active control again {1e3 * recovery:.1f} ms after that')
-    assert delay <= watchdog + 1e-3
-    assert recovery <= 0.5  # by design one step; generous for a loaded machine
     r = read_report(report)
     assert r['command_sources']['controller_switches'] == 1
+    # the restarted writer is obeyed once the graph names its node (CommandSources: usually
+    # milliseconds, 1.4 s once when the first ros_discovery_info sample was lost): recovery is
+    # one step after that by design; 0.5 s is generous for a loaded machine
+    wait = r['command_sources']['last_takeover_wait_s']
+    print(f'the graph named the restarted controller {1e3 * wait:.1f} ms after its first command')
+    assert 0.0 <= wait <= 5.0, 'named within a Fast DDS heartbeat period or two'
+    assert recovery <= wait + 0.5
     assert r['command_sources']['controller'] == '/controller'
     ep = r['fallback_episodes']
-    assert ep['episodes'] >= 2  # the start (no command yet) and the kill, at least
+    # one episode per run of fallback flags in the recording (the kill's, a start before the
+    # first answer, short stale ones on a loaded machine)
+    f = (a['fallback'] > 0).astype(int)
+    assert ep['episodes'] == f[0] + int(np.sum(np.diff(f) == 1)) >= 1
     assert ep['longest_s'] >= 1e-3 * (first_new - first) - 0.05
     assert ep['last_recovery_s'] is not None
     last = rec.diagnostics[-1]

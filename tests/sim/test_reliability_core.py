@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from hunting_sim.command_sources import CommandSources, gid_key, name_matches
+from hunting_sim.command_sources import CommandSources, gid_key, graph_node_name, name_matches
 from hunting_sim.divergence import DERAILMENT, NON_FINITE, DivergenceMonitor
 from hunting_sim.fallback_episodes import FallbackEpisodes
 
@@ -83,6 +83,31 @@ def test_restarted_controller_takes_over_only_when_the_old_writer_is_gone():
     assert not s.admit(gid(3)), 'a stranger never takes over'
     assert s.admit(gid(2)) and s.switches == 1
     assert not s.admit(gid(1))
+
+
+def test_graph_placeholder_names_are_not_names():
+    # rmw_fastrtps names a writer whose node list has not arrived yet with these placeholders
+    assert graph_node_name('_NODE_NAMESPACE_UNKNOWN_', '_NODE_NAME_UNKNOWN_') is None
+    assert graph_node_name('/', '') is None
+    assert graph_node_name('/', 'controller') == '/controller'
+    assert graph_node_name('/ns', 'controller') == '/ns/controller'
+
+
+def test_restarted_controller_named_late_by_the_graph_still_takes_over():
+    """CI saw it: the restarted controller's first commands came before the graph named its
+    node; it stayed a stranger for the rest of the run (2,350 commands ignored)."""
+    g = Graph(w1='/controller')
+    s = CommandSources('', g, takeover_s=0.01)
+    for k in range(100):
+        assert s.admit(gid(1), k * 1e-3)
+    t = 1.0  # the old controller silent for 0.9 s: killed
+    for k in range(3):  # the new writer, not yet named by the graph
+        assert not s.admit(gid(2), t + k * 1e-3)
+    g.names[gid_key(gid(2))] = '/controller'  # the participant's node list arrives
+    assert s.admit(gid(2), t + 3e-3), 'named now: the restart of the obeyed node'
+    assert s.switches == 1 and s.report()['stranger_publishers'] == 0
+    assert s.report()['last_takeover_wait_s'] == pytest.approx(3e-3)
+    assert not s.admit(gid(1), t + 4e-3)
 
 
 def test_anonymous_commands_are_admitted():
