@@ -1,5 +1,5 @@
-"""``hunting bag info|analyse|assess|compare|replay|plot|repair``: recorded runs (rosbag2,
-MCAP).
+"""``hunting bag info|analyse|assess|compare|replay|resimulate|plot|repair``: recorded runs
+(rosbag2, MCAP).
 
 Registered in the ``hunting`` CLI through ``cli.SUBCOMMAND_MODULES``. Each handler returns an
 exit code (:mod:`hunting_analysis.exit_codes`); a :class:`hunting_analysis.bag.BagError` carries
@@ -223,6 +223,27 @@ def _cmd_replay(a) -> int:
     return res.exit_code
 
 
+def _cmd_resimulate(a) -> int:
+    from .resimulate import resimulate, summary_text
+
+    r = resimulate(a.bag, params_file=a.params_file, overrides=dict(a.param),
+                   tolerance=a.tolerance, threshold=a.threshold * 1e-3)
+    d = r.as_dict()
+    if a.out:
+        out = Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "resimulate.json").write_text(json.dumps(d, indent=2, default=str) + "\n")
+        r.write_histories(out / "resimulated.parquet")
+    if a.json:
+        print(json.dumps(d, indent=2, default=str))
+    else:
+        print(summary_text(r))
+        if a.out:
+            print(f"report:      {Path(a.out) / 'resimulate.json'}, the resimulated states: "
+                  f"{Path(a.out) / 'resimulated.parquet'}")
+    return r.exit_code
+
+
 # ---------------------------------------------------------------------------------------------
 # plot, repair
 
@@ -307,12 +328,26 @@ def _report_options(q) -> None:
     q.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
+def _controller_options(q) -> None:
+    """BAG, --params-file and -p of the commands that re-run a recording's controller."""
+    q.add_argument("bag", help=BAG_HELP)
+    q.add_argument("--params-file", default=None, metavar="FILE",
+                   help="ROS parameter YAML for the controller (node key 'controller' or "
+                        "'/**'); default: the recorded gains")
+    q.add_argument("-p", "--param", action="append", type=_param, default=[],
+                   metavar="NAME:=VALUE", help="a controller parameter (repeatable; SI units, "
+                   "e.g. k1:=6e6 [N/m], c1:=2e5 [N s/m], mode:=passive); replaces the recorded "
+                   "ones")
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "bag", help="recorded runs: info, analyse, assess, compare, replay, plot, repair",
+        "bag", help="recorded runs: info, analyse, assess, compare, replay, resimulate, plot, "
+                    "repair",
         description="Recorded runs (rosbag2 directories with MCAP storage, or single .mcap "
                     "files): what is in them, the deceleration-method figures, several runs "
-                    "side by side, a replay into a controller under test, plots, repair after "
+                    "side by side, a replay into a controller under test, the run re-simulated in "
+                    "closed loop (what-if gains), plots, repair after "
                     "a killed recorder. Speeds in km/h, everything else SI.\n\n" + EXIT_CODES,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="bag_command", metavar="<bag command>", required=True)
@@ -365,13 +400,7 @@ def register(subparsers) -> None:
              ["hunting bag replay runs/demo-x/active/active_bag",
               "hunting bag replay BAG -p k1:=4e6 -p c1:=1e5 --tolerance-n 500 --out out/r1",
               "hunting bag replay BAG --executable 'python my_controller.py' --mode timed"])
-    q.add_argument("bag", help=BAG_HELP)
-    q.add_argument("--params-file", default=None, metavar="FILE",
-                   help="ROS parameter YAML for the controller (node key 'controller' or "
-                        "'/**'); default: the recorded gains")
-    q.add_argument("-p", "--param", action="append", type=_param, default=[],
-                   metavar="NAME:=VALUE", help="a controller parameter (repeatable; SI units, "
-                   "e.g. k1:=4e6 [N/m]); replaces the recorded ones")
+    _controller_options(q)
     q.add_argument("--executable", default=None, metavar="CMD",
                    help="controller under test (a command line; '--ros-args -p ...' is "
                         "appended); default: this project's 'controller'")
@@ -387,6 +416,35 @@ def register(subparsers) -> None:
                    help="output directory (default runs/replay-<date>)")
     q.add_argument("--json", action="store_true", help="print the result as JSON")
     q.set_defaults(func=_cmd_replay)
+
+    q = _sub(sub, "resimulate", "re-run a recording in closed loop, offline, from its recorded "
+             "configuration: reproduce it, or try other gains (what-if)",
+             "The recorded /simulator/parameters rebuild the run (model, wear or profiles, "
+             "speed profile, initial displacement, actuator, track); the simulator's own loop "
+             "runs it in lockstep with the stroke controller in this process (no DDS). Without "
+             "-p/--params-file the controller has the recorded gains (/controller/parameters, "
+             "changes re-applied): a lockstep recording must then be reproduced exactly "
+             "(exit 3 if not); a real-time one is compared with the same run with every "
+             "command on time. With -p/--params-file: the what-if, the loop closed. Printed: "
+             "critical speed (km/h), hunting frequency, convergence, frame acceleration and "
+             "fallback share of both, the largest difference per published field and the "
+             "first seq where they part. --out DIR writes DIR/resimulate.json and the "
+             "resimulated states, DIR/resimulated.parquet (one row per seq, SI).",
+             ["hunting bag resimulate runs/demo-x/active/active_bag",
+              "hunting bag resimulate BAG -p k1:=6e6 -p c1:=2e5      # what-if gains",
+              "hunting bag resimulate BAG --tolerance 1e-9 --json --out out/resim"])
+    _controller_options(q)
+    q.add_argument("--tolerance", type=_number("of the field's range", 0.0, 1.0,
+                                                lo_open=False), default=0.0, metavar="REL",
+                   help="largest difference that counts as equal, relative to each field's "
+                        "recorded range; 0 to 1 (default %(default)s: identical)")
+    q.add_argument("--threshold", type=_threshold_mm, default=0.5, metavar="MM",
+                   help="decay threshold on |y_lead| of the deceleration method, mm; finite, "
+                        "> 0, <= 10 (default %(default)s)")
+    q.add_argument("--out", type=output_directory(), default=None, metavar="DIR",
+                   help="write resimulate.json and resimulated.parquet here (default: none)")
+    q.add_argument("--json", action="store_true", help="print the result as JSON")
+    q.set_defaults(func=_cmd_resimulate)
 
     q = _sub(sub, "assess", "running-stability assessment of one bag (bogie-frame lateral "
              "acceleration, EN 14363 / UIC 518 simplified method)",

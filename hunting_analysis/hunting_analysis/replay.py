@@ -3,8 +3,9 @@ which parameters the controller gets, and the comparison of its answers with the
 
 OPEN LOOP by nature: the recorded states are played back as they were; the plant does not
 react to the new forces. A controller that would have changed the motion is judged on the
-motion the recorded controller produced. Closing the loop again is a new run (``make demo``,
-``launch_scripts/deceleration.py``).
+motion the recorded controller produced. Closing the loop again: a new run through the graph
+(``make demo``, ``launch_scripts/deceleration.py``) or, offline, ``hunting bag resimulate``
+(:mod:`hunting_analysis.resimulate`).
 
 * :func:`plan_from_bag`: the recorded ``/vehicle_state`` messages (their serialized bytes, in
   seq order: the controller receives exactly what the recorded one received), the recorded
@@ -105,6 +106,17 @@ class ParameterPlan:
 def parameter_plan(plan: ReplayPlan, params_file: str | None = None,
                    overrides: dict | None = None, own_executable: bool = False
                    ) -> ParameterPlan:
+    """What the controller under test of a replay gets (module docstring)."""
+    return parameter_schedule(plan.bag, plan.snapshots, int(plan.seq[0]), params_file,
+                              overrides, own_executable)
+
+
+def parameter_schedule(bag: str, snaps: list[Snapshot], first_seq: int,
+                       params_file: str | None = None, overrides: dict | None = None,
+                       own_executable: bool = False) -> ParameterPlan:
+    """The controller's parameters for a re-run of recording ``bag`` whose first state is
+    ``first_seq``: given ones (``params_file``, then ``overrides``), or the recorded snapshots
+    ``snaps`` with their changes (replay and resimulation alike)."""
     if params_file is not None or overrides:
         shown: dict = {}
         if params_file is not None:
@@ -123,20 +135,19 @@ def parameter_plan(plan: ReplayPlan, params_file: str | None = None,
                           + [f'-p {k}:={v}' for k, v in (overrides or {}).items()])
         return ParameterPlan(dict(overrides or {}), params_file, [], f'given ({given})',
                              {**shown, **(overrides or {})})
-    snaps = plan.snapshots
     if not snaps and own_executable:
         return ParameterPlan({}, None, [], f'none: the recording holds no {CONTROLLER_PARAMS} '
                              'and --executable gets no parameters')
     if not snaps:
         raise ReplayError(
-            f'{plan.bag}: the recording holds no {CONTROLLER_PARAMS} (recorded before '
+            f'{bag}: the recording holds no {CONTROLLER_PARAMS} (recorded before '
             'controllers published parameter snapshots, or by another controller), so the '
             'gains it ran with are unknown: give them with -p NAME:=VALUE or --params-file FILE',
             exit_codes.USAGE)
     initial = dict(snaps[0].values)
     changes: list[tuple[int, dict]] = []
     for s in snaps[1:]:
-        if s.last_seq_before < int(plan.seq[0]):
+        if s.last_seq_before < first_seq:
             initial.update(s.values)     # a change before the first state: the start value
         elif s.values != (changes[-1][1] if changes else initial):
             changes.append((s.last_seq_before, s.values))

@@ -157,3 +157,61 @@ def test_recording_without_parameters_and_a_controller_that_cannot_start(tmp_pat
     assert 'Traceback' not in p.stderr.splitlines()[0]
     p = hunting('replay', bag, '--executable', 'no-such-controller-xyz', '--out', tmp_path / 'r3')
     assert p.returncode == 2 and 'is not an executable on PATH' in p.stderr
+
+
+# --- hunting bag resimulate: the same recording re-run in closed loop, offline ----------------
+
+def _parquet(path: Path) -> dict:
+    import pyarrow.parquet as pq
+
+    return {k: np.asarray(v) for k, v in pq.read_table(path).to_pydict().items()}
+
+
+def test_resimulate_reproduces_the_lockstep_recording_bit_for_bit(recording, tmp_path):
+    """The recording's own configuration and gains, re-run without DDS: every published field
+    equal; checked here on the strokes and the applied forces read with rosbags alone."""
+    p = hunting('resimulate', recording, '--out', tmp_path / 'same', '--json')
+    assert p.returncode == 0, p.stdout + p.stderr
+    r = json.loads(p.stdout)
+    assert r['check'] and r['passed'] and r['clock_mode'] == 'lockstep'
+    assert r['n_compared'] == r['n_recorded'] == r['n_resimulated'] == 1501
+    assert {k: r['parameters'][k] for k in RECORDED_GAINS} == RECORDED_GAINS
+    assert all(f['max_abs_diff'] == 0.0 for f in r['fields'].values()), r['fields']
+    rec = read(recording)
+    t = _parquet(tmp_path / 'same' / 'resimulated.parquet')
+    seq = t['seq'].astype(int)
+    stroke = np.column_stack([t['actuator_stroke_0'], t['actuator_stroke_1']])
+    assert np.array_equal(stroke, np.array([rec['stroke'][k] for k in seq]))
+
+
+def test_resimulate_what_if_gains_is_the_offline_closed_loop_of_those_gains(recording,
+                                                                            tmp_path):
+    """Other gains: the resimulated run equals hunting_sim.closed_loop's fused kernel (another
+    code path than the simulator's stepping loop) with those gains, and differs from the
+    recording."""
+    from test_nodes_support import max_rel_diff, offline_run
+
+    from hunting_sim.speed_profile import ConstantSpeed
+
+    p = hunting('resimulate', recording, '-p', 'k1:=2e6', '-p', 'c1:=5e4', '-p', 'k3:=0',
+                '--out', tmp_path / 'w', '--json')
+    assert p.returncode == 0, p.stdout + p.stderr
+    r = json.loads(p.stdout)
+    assert not r['check'] and r['what'].startswith('what-if')
+    assert r['parameter_source'].startswith('given')
+    t = _parquet(tmp_path / 'w' / 'resimulated.parquet')
+    n = 1500
+    res = offline_run(gains={'k1': 2e6, 'c1': 5e4}, profile=ConstantSpeed(350.0),
+                      duration_s=n / 1000.0)
+    o = res.outputs
+    diffs = {'y_lead': max_rel_diff(t['wheelset_lateral_0'], o['y_lead'][:n + 1]),
+             'y_trail': max_rel_diff(t['wheelset_lateral_1'], o['y_trail'][:n + 1]),
+             'psi': max_rel_diff(t['frame_yaw_0'], o['psi'][:n + 1]),
+             'acc': max_rel_diff(t['frame_lateral_acc_sensor_0'], o['frame_acc_sensor'][:n + 1]),
+             'carbody': max_rel_diff(t['carbody_lateral_acc'], o['carbody_acc'][:n + 1])}
+    print(f'\nwhat-if resimulation vs offline closed loop, max relative difference: {diffs}')
+    assert max(diffs.values()) <= 1e-9
+    rec = read(recording)
+    assert r['fields']['actuator_stroke']['max_abs_diff'] > 1e-5  # the gains changed the run
+    assert r['fields']['actuator_stroke']['first_seq'] is not None
+    assert max(abs(rec['stroke'][k][0] - t['actuator_stroke_0'][k]) for k in range(n)) > 1e-5
