@@ -3,9 +3,12 @@ No ROS import; ``hunting_control.relay_node`` puts one in each direction between
 and the controller.
 
 ``offer(item, now)`` decides, deterministically for a seed, whether the item is lost (random
-drops with probability ``drop``, plus bursts: every ``burst_every`` items the next
-``burst_len`` are lost) and when it is due (``now + delay_s + U(0, jitter_s)``, never before an
-item offered earlier: the link keeps order, as a reliable DDS writer does). ``due(now)`` pops
+drops with probability ``drop``, plus bursts: of every ``burst_every`` items the last
+``burst_len`` are lost, counted by the item's ``seq`` when it has one, else by the offers: a
+relay starved of CPU does not receive every state (its reader keeps the newest), and a burst
+counted in offers then never came in a loaded run) and when it is due
+(``now + delay_s + U(0, jitter_s)``, never before an item offered earlier: the link keeps
+order, as a reliable DDS writer does). ``due(now)`` pops
 what is due.
 """
 
@@ -59,9 +62,10 @@ class LinkFaults:
         return self.burst_every > 0 and self.burst_len > 0 and \
             (i % self.burst_every) >= self.burst_every - self.burst_len
 
-    def offer(self, item, now: float) -> bool:
-        """True when the item will be delivered (then ``due`` returns it in time)."""
-        i = self.stats.offered
+    def offer(self, item, now: float, seq: int | None = None) -> bool:
+        """True when the item will be delivered (then ``due`` returns it in time); ``seq``:
+        the item's sequence number (bursts are placed by it), None: the offer count."""
+        i = self.stats.offered if seq is None else int(seq)
         self.stats.offered += 1
         u = self._rng.random()  # drawn for every item: the pattern depends on the seed alone
         j = self._rng.random()

@@ -63,9 +63,9 @@ def main(argv: list[str] | None = None) -> int:
     cmd_out = node.create_publisher(ActuatorCommand, 'actuator_command', CONTROL_PUB_QOS)
     clock = time.perf_counter
     node.create_subscription(VehicleState, 'vehicle_state',
-                             lambda m: links['states'].offer(m, clock()), CONTROL_QOS)
+                             lambda m: links['states'].offer(m, clock(), m.seq), CONTROL_QOS)
     node.create_subscription(ActuatorCommand, 'relayed/actuator_command',
-                             lambda m: links['commands'].offer(m, clock()), CONTROL_QOS)
+                             lambda m: links['commands'].offer(m, clock(), m.seq), CONTROL_QOS)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     print('relay: ready', flush=True)

@@ -181,7 +181,10 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
     the graph until its lease expires) is obeyed again, and the episode figures (count,
     longest, recovery) are in /diagnostics, the recorded states' fallback flags and the
     end-of-run report."""
-    n, watchdog = 6000, 0.01
+    # 15 s: after the restart the graph may take seconds to name the new writer (a lost first
+    # ros_discovery_info sample waits for a Fast DDS heartbeat, 3 s; 1.3 s and more than 4.4 s
+    # were seen on a loaded machine), and only a named writer is obeyed
+    n, watchdog = 15000, 0.01
     report = tmp_path / 'report.json'
     with ros_context() as ctx:
         rec = Recorder(ctx)
@@ -251,11 +254,11 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
     r = read_report(report)
     assert r['command_sources']['controller_switches'] == 1
     # the restarted writer is obeyed once the graph names its node (CommandSources: usually
-    # milliseconds, 1.4 s once when the first ros_discovery_info sample was lost): recovery is
+    # milliseconds, seconds when the first ros_discovery_info sample was lost): recovery is
     # one step after that by design; 0.5 s is generous for a loaded machine
     wait = r['command_sources']['last_takeover_wait_s']
     print(f'the graph named the restarted controller {1e3 * wait:.1f} ms after its first command')
-    assert 0.0 <= wait <= 5.0, 'named within a Fast DDS heartbeat period or two'
+    assert 0.0 <= wait <= 10.0, 'named within a few Fast DDS heartbeat periods (3 s)'
     assert recovery <= wait + 0.5
     assert r['command_sources']['controller'] == '/controller'
     ep = r['fallback_episodes']
