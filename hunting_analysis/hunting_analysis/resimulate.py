@@ -253,6 +253,10 @@ def _simulator_config(b, bag: str, notes: list[str]):
 
 
 def _figures(t, speed, y_lead, acc, fallback, threshold: float) -> dict:
+    if len(t) < 2:  # a resimulated run that diverged at once
+        return {'critical_speed_kmh': None, 'hunting_frequency_hz': None,
+                'convergence_time_s': None, 'acc_band_peak_g': None, 'found': False,
+                'notes': [f'{len(t)} state(s): nothing to analyse']}
     a = analyse(t, speed, y_lead, acc, threshold=threshold, fallback=fallback)
     return {'critical_speed_kmh': a.critical_speed_kmh, 'hunting_frequency_hz': a.frequency_hz,
             'convergence_time_s': a.t_decay_s, 'acc_band_peak_g': a.acc_band_peak_g,
