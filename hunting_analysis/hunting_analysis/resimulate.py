@@ -162,11 +162,21 @@ class _InProcessController:
     is answered when it is published (seq k, the forces of the law in force for k), as the
     controller node answers it; the published states are kept, field by field."""
 
-    def __init__(self, schedule: list[tuple[int, object]], n_steps: int, n_bogies: int,
-                 n_ws: int, n_act: int):
+    def __init__(self, schedule: list[tuple[int, object]]):
         self.schedule = schedule  # [(apply to states with seq > this, controller)], sorted
         self.loop = None
-        n = n_steps + 1
+        self.a: dict = {}
+        self.k = np.empty(0, dtype=np.int64)
+        self.n = 0
+        self.lines: list[str] = []
+        self._m = None
+        self._fallback = False
+        self._answer = None
+
+    def attach(self, loop, n_bogies: int, n_ws: int, n_act: int) -> None:
+        """Serve ``loop`` (built over this transport) and keep its n_steps + 1 states."""
+        self.loop = loop
+        n = loop.n_steps + 1
         self.k = np.full(n, -1, dtype=np.int64)
         self.a = {'speed': np.zeros(n), 'carbody_lateral_acc': np.zeros(n),
                   'fallback': np.zeros(n, dtype=bool)}
@@ -176,19 +186,12 @@ class _InProcessController:
         self.a['wheelset_lateral'] = np.zeros((n, n_ws))
         for f in ('actuator_stroke', 'actuator_stroke_rate', 'actuator_force'):
             self.a[f] = np.zeros((n, n_act))
-        self.n = 0
-        self.lines: list[str] = []
-        self._m = None
-        self._fallback = False
-        self._answer = None
 
     def prepare(self, m, fallback: bool) -> None:
         self._m, self._fallback = m, fallback
 
     def publish(self, k: int) -> None:
         m, i, a = self._m, self.n, self.a
-        if i >= self.k.size:  # not expected: the loop publishes n_steps + 1 states
-            return
         self.k[i] = k
         a['speed'][i] = m.speed
         a['carbody_lateral_acc'][i] = m.carbody_acc
@@ -203,7 +206,7 @@ class _InProcessController:
             a['actuator_stroke_rate'][i] = m.stroke_rate
             a['actuator_force'][i] = m.actuator_force
         self.n += 1
-        if self.loop is not None and self.loop.n_act and not self.loop.finished:
+        if self.loop.n_act and not self.loop.finished:
             ctl = self.schedule[0][1]
             for after, c in self.schedule:
                 if k > after:
@@ -304,19 +307,16 @@ def resimulate(bag: Path | str, *, params_file: str | None = None,
                                   realtime_priority=0)
     if cfg.duration_s <= 0.0 and cfg.profile == 'constant':
         run_cfg = dataclasses.replace(run_cfg, duration_s=n_rec_last / cfg.rate_hz)
-    from hunting_sim.sim_config import build_setup
-    try:
-        setup = build_setup(run_cfg)
+    tr = _InProcessController(schedule)
+    try:  # the simulator's own builder (build_setup) runs here, once
+        loop = SimulationLoop(run_cfg, tr)
     except ConfigError as exc:
         raise ResimulateError(f'{bag}: the recorded simulator configuration does not build '
                               f'here: {exc}', exit_codes.NO_RESULT) from None
-    n_steps = int(setup.n_steps)
-    n_bogies = int(vs['frame_yaw_bogies'].shape[1])
-    n_ws = int(vs['wheelset_lateral'].shape[1])
+    n_steps = int(loop.n_steps)
     n_act = int(vs['stroke'].shape[1]) if active else 0
-    tr = _InProcessController(schedule, n_steps, n_bogies, n_ws, n_act)
-    loop = SimulationLoop(run_cfg, tr)
-    tr.loop = loop
+    tr.attach(loop, int(vs['frame_yaw_bogies'].shape[1]), int(vs['wheelset_lateral'].shape[1]),
+              n_act)
     loop.wait_commands = loop.n_act > 0
     if loop.n_act != n_act:
         raise ResimulateError(f'{bag}: the recording has {n_act} actuator(s), the rebuilt '
