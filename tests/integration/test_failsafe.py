@@ -239,15 +239,23 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
     silent = (a['seq'] > last_cmd) & (a['seq'] <= first_new - discovery)
     still_active = a['seq'][silent & (a['fallback'] == 0)].astype(int)
     first = int(still_active.max()) + 1 if still_active.size else last_cmd + 1
-    # fallback decided at step first - 1; state last_cmd went out at ~last_cmd * dt
-    delay = (first - 1 - last_cmd) * 1e-3
-    # i.e. no step between the watchdog's expiry and the new controller ran on a command
-    assert delay <= watchdog + 1e-3, \
-        f'active control {1e3 * delay:.0f} ms after the last answer (watchdog {watchdog} s)'
+    # Fallback decided at step first - 1. The watchdog is wall time (age = selection time -
+    # the publish time of the state answered), and a late loop catches up with cycles back to
+    # back, so steps are not milliseconds (CI: 12 steps in under 10 ms, the loop 33 % on
+    # time). The states' DDS source timestamps say when they went out: the last step still
+    # on the killed controller's command (first - 2) published its state before selecting,
+    # so that state left less than the watchdog after state last_cmd (0.2 ms: the clocks).
+    src = rec.state_source_ns
+    delay = 1e-9 * (src[first - 2] - src[last_cmd]) if first - 2 > last_cmd else 0.0
+    assert delay <= watchdog + 2e-4, \
+        f'active control {1e3 * delay:.1f} ms after the last answer (watchdog {watchdog} s)'
+    # and the simulator's own measure at the selection: nothing older reached the actuator
+    assert read_report(report)['max_applied_command_age_s'] <= watchdog
     back = a['seq'][(a['seq'] > first_new) & (a['fallback'] == 0)].astype(int)
     assert back.size, 'never back to active control'
     recovery = (int(back.min()) - 1 - first_new) * 1e-3
-    print(f'\nlast command answered state {last_cmd}; fallback from step {first - 1}: '
+    print(f'\nlast command answered state {last_cmd}; fallback from step {first - 1}, '
+          f'{first - 1 - last_cmd} steps after it; the last active step published its state '
           f'{1e3 * delay:.1f} ms after it (watchdog {1e3 * watchdog:g} ms); restarted '
           f'controller answered state {first_new} ({1e-3 * (first_new - last_cmd):.2f} s '
           f'later); active control again {1e3 * recovery:.1f} ms after that')

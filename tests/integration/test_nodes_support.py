@@ -76,6 +76,9 @@ class Recorder(Node):
         self.vectors: list[dict] = []  # every bogie and every actuator, per state
         self.commands: dict[int, list[float]] = {}
         self.command_order: list[int] = []
+        # seq -> DDS source timestamp (the simulator's write time, system clock, ns): when each
+        # state went out, whatever this process's own scheduling delays
+        self.state_source_ns: dict[int, int] = {}
         self.create_subscription(VehicleState, 'vehicle_state', self._on_state, RECORD_QOS)
         self.cmd_sub = self.create_subscription(ActuatorCommand, 'actuator_command',
                                                 self._on_cmd, RECORD_QOS)
@@ -90,7 +93,8 @@ class Recorder(Node):
             d['_name'], d['_message'] = st.name, st.message
             self.diagnostics.append(d)
 
-    def _on_state(self, m: VehicleState) -> None:
+    def _on_state(self, m: VehicleState, info) -> None:
+        self.state_source_ns[int(m.seq)] = int(info['source_timestamp'])
         b = m.bogies[0]
         f = list(m.actuator_force)
         self.states.append((m.seq, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.speed,

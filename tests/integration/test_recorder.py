@@ -24,27 +24,36 @@ from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
-from test_nodes_support import executor_with, ros_context
+from test_nodes_support import executor_with, ros_context, spin_until
 
 from hunting_analysis import bag as bagmod
-from hunting_control.qos import CONTROL_QOS
 from hunting_msgs.msg import VehicleState
 
 pytestmark = pytest.mark.ros
 
 
-class _Newest(Node):
-    """The newest vehicle_state seq heard (a volatile keep-last-1 reader, like a controller)."""
+class _Published(Node):
+    """Every vehicle_state seq heard with its DDS source timestamp (the publisher's write time,
+    system clock, ns): which states had been published by a given instant, however late this
+    process got to read them (a loaded machine delayed a plain listener by seconds)."""
 
     def __init__(self, context):
-        super().__init__("newest_seq", context=context)
-        self.seq = -1
-        self.create_subscription(VehicleState, "/vehicle_state", self._on, CONTROL_QOS)
+        super().__init__("published_seq", context=context)
+        self.source_ns: dict[int, int] = {}
+        # reliable, volatile (the peer's writer is), deep enough for the whole test
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000,
+                         reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(VehicleState, "/vehicle_state", self._on, qos)
 
-    def _on(self, m: VehicleState) -> None:
-        self.seq = max(self.seq, int(m.seq))
+    def _on(self, m: VehicleState, info) -> None:
+        self.source_ns[int(m.seq)] = int(info["source_timestamp"])
+
+    def newest_before(self, t_ns: int) -> int:
+        return max((k for k, t in self.source_ns.items() if t <= t_ns), default=-1)
+
 
 PEER = Path(__file__).resolve().parents[1] / "e2e" / "graph_peers.py"
 SEQ_TOPICS = ("/vehicle_state", "/actuator_command")
@@ -178,16 +187,21 @@ def test_sigkill_leaves_readable_file(tmp_path, ros_env):
                                  "--wait-subs", "1", wait=False)
     try:
         rec.wait_for("recorder: subscribed /vehicle_state")
-        # a listener of our own tells which state was the newest when the recorder died
+        # a listener of our own tells which states had been published when the recorder died
         with ros_context() as ctx:
-            newest = _Newest(ctx)
-            ex = executor_with(ctx, newest)
-            t_end = time.monotonic() + 3.5  # ~3 s of 1 kHz data after the settle time
+            heard = _Published(ctx)
+            ex = executor_with(ctx, heard)
+            assert spin_until(ex, lambda: heard.source_ns, 30.0), "the listener heard nothing"
+            t_end = time.monotonic() + 3.0  # ~3 s of 1 kHz data
             while time.monotonic() < t_end:
                 ex.spin_once(timeout_sec=0.02)
             rec.proc.kill()  # SIGKILL: no handler runs, no summary, no metadata.yaml
-            seq_at_kill = newest.seq
-            newest.destroy_node()
+            rec.proc.wait(timeout=20)
+            # reaped: whatever the recorder received was written before this instant
+            t_dead_ns = time.time_ns()
+            spin_until(ex, lambda: max(heard.source_ns.values()) > t_dead_ns + 200_000_000, 30.0)
+            seq_at_kill = heard.newest_before(t_dead_ns)
+            heard.destroy_node()
         rec.stop(None)
     finally:
         pub.send_signal(signal.SIGINT)
