@@ -3,6 +3,11 @@
 DDS isolation: every pytest session takes a ROS domain id of its own (an exclusive lock file
 per id, so two runs on this machine never share one) and restricts discovery to localhost.
 Both are exported in os.environ before anything imports rclpy, so child processes inherit them.
+
+Shared memory: the fault tests SIGKILL DDS processes by design, and Fast DDS leaves the
+segments of a killed process in /dev/shm (1,063 files, 179 MB after a day of runs). The session
+ends with Fast DDS's own cleaner, ``fastdds shm clean``, which removes only segments whose lock
+no live process holds.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from dds_shm import clean_dead_shm
 
 _LOCK_DIR = Path(tempfile.gettempdir())
 # Fast DDS maps domain ids to UDP ports 7400 + 250*id (+offsets); stay well inside 0..101.
@@ -54,3 +60,7 @@ def pytest_report_header(config):
 def ros_env() -> dict[str, str]:
     """Environment for child processes that join this session's isolated DDS domain."""
     return dict(os.environ)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    terminalreporter.write_line(clean_dead_shm())
