@@ -53,7 +53,7 @@ def test_lockstep_processes_reproduce_offline(tmp_path, ros_env):
                          params_file_ros=SIM_CONFIG / 'deceleration-lockstep.yaml',
                          duration_s=n / 1000.0, report_file=str(report))
         try:
-            sim_rc = run_to_end(ex, rec, sim, n)
+            sim_rc = run_to_end(ex, rec, sim, n, commands=True)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)
@@ -95,7 +95,7 @@ def test_full_vehicle_lockstep_processes_reproduce_offline(tmp_path, ros_env):
                          # plant saturates at 40 kN); the offline loop has no command limit
                          command_limit_n=1.0e9)
         try:
-            sim_rc = run_to_end(ex, rec, sim, n)
+            sim_rc = run_to_end(ex, rec, sim, n, commands=True)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)
@@ -150,7 +150,7 @@ def test_lockstep_on_irregular_track_with_profiles_reproduces_offline(tmp_path, 
                          wheel_profile='S1002', rail_profile='UIC60',
                          track_irregularity='german-low', track_seed=3)
         try:
-            sim_rc = run_to_end(ex, rec, sim, n)
+            sim_rc = run_to_end(ex, rec, sim, n, commands=True)
         finally:
             stop(sim)
             ctl_rc = stop(ctl)

@@ -141,14 +141,17 @@ class ScriptedController(Node):
         self.pub.publish(c)
 
 
-def run_to_end(ex, rec, sim, n: int, timeout: float = 60.0) -> int:
+def run_to_end(ex, rec, sim, n: int, timeout: float = 60.0, commands: bool = False) -> int:
     """Spin ``ex`` (the recorder's executor) until the simulator process ``sim`` exits (at most
-    ``timeout`` s), then until ``rec`` holds all n + 1 states (state n is the end-of-run state);
-    returns the simulator's exit code."""
+    ``timeout`` s), then until ``rec`` holds all n + 1 states (state n is the end-of-run state)
+    and, with ``commands`` (lockstep: every state 0..n-1 was answered), every command 0..n-1;
+    the controller's last commands can come after the simulator's last state (CI, loaded:
+    command 1998 of 2000 not yet heard). Returns the simulator's exit code."""
     t0 = time.monotonic()
     while sim.poll() is None and time.monotonic() - t0 < timeout:
         ex.spin_once(timeout_sec=0.05)
-    spin_until(ex, lambda: len(rec.states) >= n + 1, 3.0)
+    spin_until(ex, lambda: len(rec.states) >= n + 1
+               and (not commands or all(k in rec.commands for k in range(n))), 10.0)
     return sim.wait(timeout=5.0)
 
 
