@@ -145,6 +145,9 @@ class ControllerNode(Node):
         self.add_post_set_parameters_callback(lambda _params: self._publish_snapshot())
         self._pub = self.create_publisher(ActuatorCommand, 'actuator_command',
                                           CONTROL_PUB_QOS)
+        # who computed each command: the simulator obeys a restarted controller on it before
+        # the DDS graph names the new writer (hunting_sim/command_sources.py)
+        self._sender = self.get_fully_qualified_name()
         self._sub = self.create_subscription(VehicleState, 'vehicle_state', self._on_state,
                                              CONTROL_QOS)
         # warm-up: the first law evaluation and message conversion are slow (lazy imports,
@@ -224,6 +227,7 @@ class ControllerNode(Node):
             cmd.header.stamp = self.get_clock().now().to_msg()
         cmd.header.frame_id = msg.header.frame_id
         cmd.force = self.compute(msg.actuator_stroke, msg.actuator_stroke_rate).tolist()
+        cmd.sender = self._sender
         self._pub.publish(cmd)
         self.commands_sent += 1
 

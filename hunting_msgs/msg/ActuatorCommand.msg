@@ -7,3 +7,9 @@ uint64 seq
 # Demanded force per actuator, N, in VehicleState.actuator_stroke order. Finite, |force| <= the
 # simulator's command limit, or the command is rejected and the actuators fall back to passive.
 float64[] force
+# The node that computed this command, fully qualified ("/controller"). The simulator obeys a
+# restarted controller from its first command on this claim instead of waiting until the DDS
+# graph names the new writer's node (milliseconds to seconds); once the graph does, the graph's
+# name must agree or the writer is a stranger. A claim, like a node name, without DDS-Security.
+# Empty: the simulator asks the graph only.
+string sender

@@ -13,10 +13,14 @@ admitted publisher's commands are ever offered to ``CommandGuard``. Rules:
   killed and restarted. DDS keeps a killed participant in the graph until its lease expires
   (20 s by default in Fast DDS), so silence, not the graph, is the test. While the obeyed
   writer talks, a newcomer of the same name is a stranger (two nodes claiming one name). A
-  writer is known by its name only once the graph names its node (rmw_fastrtps reports a
-  placeholder until the participant's node list arrives, usually milliseconds, once 1.4 s on
-  a loaded machine); until then its commands are not obeyed, and ``last_takeover_wait_s``
-  reports how long a takeover waited for that.
+  writer is known by its name once the graph names its node (rmw_fastrtps reports a
+  placeholder until the participant's node list arrives: usually milliseconds, 1.3 s and more
+  than 4.4 s on a loaded machine). Until then the command's own ``sender`` field, the node
+  that says it computed the command, stands in: the restarted controller is obeyed from its
+  first command. When the graph names the writer, the graph's name counts; a writer whose
+  claim the graph contradicts is a stranger from then on (``false_claims``), and a takeover it
+  won on the false claim is undone. A writer with neither a name nor a claim is not obeyed
+  until the graph names it; ``last_takeover_wait_s`` reports how long a takeover waited.
 * Every other writer is a **stranger**: its commands are dropped, counted per writer, and
   reported with the node name the ROS graph gives for it.
 
@@ -91,6 +95,7 @@ class _Writer:
     name: str | None
     commands: int = 0
     first_seen: float | None = None
+    confirmed: bool = True  # False: ``name`` is the writer's own claim, the graph not asked yet
 
 
 @dataclass
@@ -112,12 +117,32 @@ class CommandSources:
     # seconds from a restarted controller's first command to its takeover: the time the graph
     # took to name its node (commands of an unnamed writer are not obeyed)
     last_takeover_wait_s: float | None = None
+    false_claims: int = 0  # writers whose sender claim the graph contradicted
     _now: float | None = None  # commands without a GID (an RMW that gives none): admitted
+    _confirmed: bool = True  # False: the obeyed writer is known by its claim only
+    _before: tuple | None = None  # (obeyed, controller_name) before a takeover on a claim
 
     def _look(self, key: bytes) -> tuple[str | None, bool]:
         if self.lookup is None:
             return None, True
         return self.lookup(key)
+
+    def _name(self, key: bytes, claim: str | None) -> tuple[str | None, bool]:
+        """(name, confirmed): the graph's name of the writer, or its claim while the graph
+        has none (then confirmed is False)."""
+        name = self._look(key)[0]
+        if name is not None:
+            if claim:
+                self._check_claim(claim, name)
+            return name, True
+        return (claim or None), not claim
+
+    def _check_claim(self, name: str | None, gname: str) -> bool:
+        """The graph named a writer known by its claim ``name``: True when they agree."""
+        if name is None or name == gname:
+            return True
+        self.false_claims += 1
+        return False
 
     def preset(self, gid, name: str | None) -> bool:
         """Before step 0: the one matched writer (of the named node, when one is named) is the
@@ -130,45 +155,80 @@ class CommandSources:
         self.obeyed, self.controller_name = key, name
         return True
 
-    def admit(self, gid, now: float | None = None) -> bool:
+    def admit(self, gid, now: float | None = None, claim: str | None = None) -> bool:
         """True when the command from writer ``gid``, arrived at ``now`` (any clock in
-        seconds; None: no clock), is the controller's."""
+        seconds; None: no clock), claiming to come from node ``claim`` (its ``sender``; empty
+        or None: no claim), is the controller's."""
         self._now = now
         key = gid_key(gid)
         if key is None:
             self.anonymous += 1
             return True
+        if claim and not claim.startswith('/'):
+            claim = '/' + claim  # fully qualified, as the graph names nodes
         if key == self.obeyed:
             self._last_obeyed = now
             self.obeyed_commands += 1
-            if self.controller_name is None and _look_again(self.obeyed_commands):
-                self.controller_name = self._look(key)[0]  # the graph may name it by now
+            if (self.controller_name is None or not self._confirmed) \
+                    and _look_again(self.obeyed_commands):
+                gname = self._look(key)[0]  # the graph may name it by now
+                if gname is not None:
+                    if not self._confirmed and not self._check_claim(self.controller_name,
+                                                                     gname):
+                        return self._undo_takeover(key, gname, now)
+                    self.controller_name, self._confirmed = gname, True
             return True
         w = self.strangers.get(key)
         if w is not None:
-            if w.name is None and _look_again(w.commands):  # the graph may name it by now
-                w.name = self._look(key)[0]
+            if (w.name is None or not w.confirmed) and _look_again(w.commands):
+                gname = self._look(key)[0]  # the graph may name it by now
+                if gname is not None:
+                    if not w.confirmed:
+                        self._check_claim(w.name, gname)
+                    w.name, w.confirmed = gname, True
+            if w.name is None and claim:
+                w.name, w.confirmed = claim, False
             if not self._restarted(w.name):
                 w.commands += 1
                 self.stranger_commands += 1
                 return False
-        name, _live = self._look(key)
+            name, confirmed = w.name, w.confirmed
+        else:
+            name, confirmed = self._name(key, claim)
         if self._may_take_over(name):
             if self.obeyed is not None:
                 self.switches += 1
                 seen = w.first_seen if w is not None else now
                 self.last_takeover_wait_s = (now - seen if now is not None and seen is not None
                                              else None)
+            self._before = None if confirmed else (self.obeyed, self.controller_name,
+                                                   self._last_obeyed)
             self.obeyed = key
             self._last_obeyed = now
+            self._confirmed = confirmed
             if name is not None:
                 self.controller_name = name
             self.strangers.pop(key, None)
             return True
-        w = self.strangers.setdefault(key, _Writer(name, first_seen=now))
+        w = self.strangers.setdefault(key, _Writer(name, first_seen=now, confirmed=confirmed))
         if w.name is None:
             w.name = name
         w.commands += 1
+        self.stranger_commands += 1
+        return False
+
+    def _undo_takeover(self, key: bytes, gname: str, now: float | None) -> bool:
+        """The obeyed writer took over on a claim the graph now contradicts: it becomes a
+        stranger and the controller before it is the one obeyed again."""
+        if self._before is not None:
+            self.obeyed, self.controller_name, self._last_obeyed = self._before
+            if self.obeyed is not None:
+                self.switches -= 1
+        else:
+            self.obeyed, self.controller_name = None, None
+        self._before, self._confirmed = None, True
+        self.obeyed_commands -= 1
+        self.strangers[key] = _Writer(gname, commands=1, first_seen=now)
         self.stranger_commands += 1
         return False
 
@@ -200,6 +260,7 @@ class CommandSources:
             'controller_node_name': self.controller_node_name,
             'controller_switches': self.switches,
             'last_takeover_wait_s': self.last_takeover_wait_s,
+            'false_claims': self.false_claims,
             'stranger_publishers': len(self.strangers),
             'stranger_commands': self.stranger_commands,
             'strangers': [{'node': w.name or '(unknown)', 'gid': k.hex(), 'commands': w.commands}

@@ -139,15 +139,18 @@ class SimulationLoop:
         self._pub_seq[i] = k
         return t
 
-    def on_command(self, seq: int, forces, now: float | None = None, source=None):
+    def on_command(self, seq: int, forces, now: float | None = None, source=None,
+                   sender: str | None = None):
         """A received ActuatorCommand answering state ``seq`` from writer ``source`` (its
-        GID; None: unknown); returns the guard's verdict (None when the run is over, or the
-        writer is not the controller: neither applied nor offered to the guard)."""
+        GID; None: unknown) that names node ``sender`` as its author; returns the guard's
+        verdict (None when the run is over, or the writer is not the controller: neither
+        applied nor offered to the guard)."""
         if self.finished:
             return None
         if source is not None:
             n = len(self.sources.strangers)
-            if not self.sources.admit(source, time.perf_counter() if now is None else now):
+            if not self.sources.admit(source, time.perf_counter() if now is None else now,
+                                      sender):
                 if len(self.sources.strangers) > n:
                     self.transport.log('warning', 'actuator_command from a stranger ignored: '
                                                   f'{self.sources.stranger_names()} (obeyed: '

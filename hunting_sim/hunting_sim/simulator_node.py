@@ -201,7 +201,8 @@ class SimulatorNode(Node):
         n = 0
         while (got := take(ActuatorCommand, False)) is not None:
             msg, info = got
-            self.loop.on_command(msg.seq, msg.force, source=info.get('publisher_gid'))
+            self.loop.on_command(msg.seq, msg.force, source=info.get('publisher_gid'),
+                                 sender=msg.sender)
             n += 1
         return n
 

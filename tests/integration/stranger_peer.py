@@ -21,6 +21,8 @@ def main() -> None:
     ap.add_argument('--after-seq', type=int, default=-1,
                     help='create the publisher only on the first state with seq >= this (a '
                          'stranger that joins mid-run, discovery already done)')
+    ap.add_argument('--claim', default='',
+                    help="the commands' sender field: a stranger may claim to be the controller")
     args = ap.parse_args()
     rclpy.init()
     node = rclpy.create_node(args.name)
@@ -44,6 +46,7 @@ def main() -> None:
         c = ActuatorCommand(seq=m.seq, force=[s * args.force * (-1) ** i
                                               for i in range(len(m.actuator_stroke))])
         c.header.stamp = m.header.stamp
+        c.sender = args.claim
         pub.publish(c)
         sent[0] += 1
 

@@ -181,9 +181,9 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
     the graph until its lease expires) is obeyed again, and the episode figures (count,
     longest, recovery) are in /diagnostics, the recorded states' fallback flags and the
     end-of-run report."""
-    # 15 s: after the restart the graph may take seconds to name the new writer (a lost first
-    # ros_discovery_info sample waits for a Fast DDS heartbeat, 3 s; 1.3 s and more than 4.4 s
-    # were seen on a loaded machine), and only a named writer is obeyed
+    # 15 s: a restarted process on a loaded machine takes seconds to be discovered and to
+    # answer (the graph's naming of its node, which took 1.3 s and more than 4.4 s, no longer
+    # delays it: the command's sender field stands in)
     n, watchdog = 15000, 0.01
     report = tmp_path / 'report.json'
     with ros_context() as ctx:
@@ -261,13 +261,14 @@ def test_killed_controller_falls_back_within_watchdog_and_recovers_on_restart(tm
           f'later); active control again {1e3 * recovery:.1f} ms after that')
     r = read_report(report)
     assert r['command_sources']['controller_switches'] == 1
-    # the restarted writer is obeyed once the graph names its node (CommandSources: usually
-    # milliseconds, seconds when the first ros_discovery_info sample was lost): recovery is
-    # one step after that by design; 0.5 s is generous for a loaded machine
+    # the restarted writer is obeyed from its first command: its sender field names the node
+    # while the graph does not yet (usually milliseconds, seconds when the first
+    # ros_discovery_info sample was lost); recovery is one step after that by design, 0.5 s
+    # is generous for a loaded machine
     wait = r['command_sources']['last_takeover_wait_s']
-    print(f'the graph named the restarted controller {1e3 * wait:.1f} ms after its first command')
-    assert 0.0 <= wait <= 10.0, 'named within a few Fast DDS heartbeat periods (3 s)'
-    assert recovery <= wait + 0.5
+    print(f'the restarted controller was obeyed {1e3 * wait:.1f} ms after its first command')
+    assert wait == 0.0 and r['command_sources']['false_claims'] == 0
+    assert recovery <= 0.5
     assert r['command_sources']['controller'] == '/controller'
     ep = r['fallback_episodes']
     # one episode per run of fallback flags in the recording (the kill's, a start before the

@@ -51,7 +51,8 @@ def wait_exit(proc, ex, timeout: float) -> int | None:
     return proc.poll()
 
 
-def lockstep_run(tmp: Path, env: dict, tag: str, n: int, *, stranger: bool, **sim):
+def lockstep_run(tmp: Path, env: dict, tag: str, n: int, *, stranger: bool,
+                 stranger_args: tuple = (), **sim):
     """Passive controller process (+ a stranger process) + simulator process, lockstep; the
     test's recorder in-process. Returns (exit code, recorded arrays, report, diagnostics)."""
     report = tmp / f'{tag}-report.json'
@@ -64,7 +65,7 @@ def lockstep_run(tmp: Path, env: dict, tag: str, n: int, *, stranger: bool, **si
                                     mode='passive'))
             assert spin_until(ex, lambda: rec.cmd_sub.get_publisher_count() >= 1, 30.0)
             if stranger:
-                procs.append(start_stranger(env, tmp / f'{tag}-stranger.log'))
+                procs.append(start_stranger(env, tmp / f'{tag}-stranger.log', *stranger_args))
                 assert spin_until(ex, lambda: rec.cmd_sub.get_publisher_count() >= 2, 30.0)
             sim_p = start_node('simulator', env, tmp / f'{tag}-simulator.log',
                                duration_s=n / 1000.0, speed_kmh=380.0,
@@ -82,13 +83,16 @@ def lockstep_run(tmp: Path, env: dict, tag: str, n: int, *, stranger: bool, **si
 
 # --- 1. a stranger on the command topic ------------------------------------------------------
 
-def test_stranger_is_not_obeyed_named_controller(tmp_path, ros_env):
+@pytest.mark.parametrize('claim', ['', '/controller'])
+def test_stranger_is_not_obeyed_named_controller(tmp_path, ros_env, claim):
     """A stray process answering every state with +-30 kN, started before the simulator, while
     the real controller runs passive: the plant moves exactly as without it (bit for bit the
     offline run with zero force, which a lockstep run without the stranger reproduces:
-    test_lockstep.py), and the stranger is counted and named."""
+    test_lockstep.py), and the stranger is counted and named; also when its commands claim
+    to come from the controller (the sender field), a claim the graph contradicts."""
     n = 800
     rc, a, r, d = lockstep_run(tmp_path, ros_env, 'stranger', n, stranger=True,
+                               stranger_args=('--claim', claim) if claim else (),
                                controller_node_name='controller')
     print((tmp_path / 'stranger-simulator.log').read_text()[-1500:])
     assert rc == 0
@@ -100,6 +104,7 @@ def test_stranger_is_not_obeyed_named_controller(tmp_path, ros_env):
     assert src['controller'] == '/controller'
     assert src['stranger_publishers'] == 1 and src['strangers'][0]['node'] == '/stranger'
     assert src['stranger_commands'] >= n // 2
+    assert src['false_claims'] == (1 if claim else 0)
     assert r['guard']['fallback_steps'] == 0
     last = d[-1]
     assert last['stranger_publishers'] == '1' and '/stranger' in last['strangers']

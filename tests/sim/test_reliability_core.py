@@ -110,6 +110,65 @@ def test_restarted_controller_named_late_by_the_graph_still_takes_over():
     assert not s.admit(gid(1), t + 4e-3)
 
 
+def test_restarted_controller_claiming_its_name_takes_over_at_its_first_command():
+    """The sender field: the graph has not named the new writer yet (0 ms to > 4.4 s seen),
+    its claim stands in, the takeover is immediate; the graph's name, when it comes, agrees."""
+    g = Graph(w1='/controller')
+    s = CommandSources('', g, takeover_s=0.01)
+    for k in range(100):
+        assert s.admit(gid(1), k * 1e-3, '/controller')
+    t = 1.0
+    assert s.admit(gid(2), t, '/controller'), 'the claim of the obeyed node, old writer silent'
+    assert s.switches == 1 and s.report()['last_takeover_wait_s'] == 0.0
+    assert not s.admit(gid(1), t + 1e-3, '/controller'), 'the old writer is not obeyed again'
+    g.names[gid_key(gid(2))] = '/controller'
+    assert all(s.admit(gid(2), t + k * 1e-3, '/controller') for k in range(2, 10))
+    assert s.report()['false_claims'] == 0 and s.report()['controller'] == '/controller'
+
+
+def test_claim_without_a_slash_is_fully_qualified():
+    g = Graph(w1='/controller')
+    s = CommandSources('', g, takeover_s=0.01)
+    assert s.admit(gid(1), 0.0)
+    assert s.admit(gid(2), 1.0, 'controller') and s.switches == 1
+
+
+def test_a_false_claim_is_undone_when_the_graph_names_the_writer():
+    """A stranger claiming the controller's name wins a takeover only until the graph names
+    its node: then it is a stranger and the controller before it is the one obeyed again."""
+    g = Graph(w1='/controller')
+    s = CommandSources('', g, takeover_s=0.01)
+    assert s.admit(gid(1), 0.0, '/controller')
+    assert s.admit(gid(3), 1.0, '/controller'), 'not yet named: the claim stands in'
+    g.names[gid_key(gid(3))] = '/impostor'
+    assert not s.admit(gid(3), 1.001, '/controller'), 'the graph contradicts the claim'
+    r = s.report()
+    assert r['false_claims'] == 1 and r['controller_switches'] == 0
+    assert r['controller'] == '/controller' and r['strangers'][0]['node'] == '/impostor'
+    assert not s.admit(gid(3), 1.002, '/controller'), 'a stranger from then on'
+    g.names[gid_key(gid(2))] = '/controller'
+    assert s.admit(gid(2), 1.003, '/controller'), 'the real restart still takes over'
+    assert s.report()['controller_switches'] == 1
+
+
+def test_a_false_claim_against_a_named_writer_counts_and_is_a_stranger():
+    g = Graph(w1='/controller', w3='/impostor')
+    s = CommandSources('', g, takeover_s=0.01)
+    assert s.admit(gid(1), 0.0)
+    assert not s.admit(gid(3), 1.0, '/controller'), 'the graph already names it: no takeover'
+    assert s.report()['strangers'][0]['node'] == '/impostor'
+    assert s.report()['false_claims'] == 1
+
+
+def test_an_unnamed_writer_without_a_claim_still_waits_for_the_graph():
+    g = Graph(w1='/controller')
+    s = CommandSources('', g, takeover_s=0.01)
+    assert s.admit(gid(1), 0.0)
+    assert not s.admit(gid(2), 1.0, '')
+    g.names[gid_key(gid(2))] = '/controller'
+    assert s.admit(gid(2), 1.001, '') and s.switches == 1
+
+
 def test_anonymous_commands_are_admitted():
     s = CommandSources()
     assert s.admit(None) and s.anonymous == 1
