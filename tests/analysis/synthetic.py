@@ -167,7 +167,7 @@ def write_bag(path: Path, rec: Record, *, clock: bool = False, chunk_size: int =
         w.write("/vehicle_state", bytes(ts.serialize_cdr(st, VS)), lt, lt - 50_000)
         if rec.command is not None:
             cmd = T[AC](header=Header(stamp=st.header.stamp, frame_id=rec.frame_id), seq=k,
-                        force=np.array(rec.command[k], float))
+                        force=np.array(rec.command[k], float), sender="/controller")
             w.write("/actuator_command", bytes(ts.serialize_cdr(cmd, AC)),
                     lt + rec.latency_ns, lt + rec.latency_ns - 20_000)
     for topic, mtype, elt, m in extras[j:]:
