@@ -96,6 +96,7 @@ class _Writer:
     commands: int = 0
     first_seen: float | None = None
     confirmed: bool = True  # False: ``name`` is the writer's own claim, the graph not asked yet
+    false_claim: str = ''  # the sender name it claimed and the graph contradicted
 
 
 @dataclass
@@ -183,8 +184,8 @@ class CommandSources:
             if (w.name is None or not w.confirmed) and _look_again(w.commands):
                 gname = self._look(key)[0]  # the graph may name it by now
                 if gname is not None:
-                    if not w.confirmed:
-                        self._check_claim(w.name, gname)
+                    if not w.confirmed and not self._check_claim(w.name, gname):
+                        w.false_claim = w.name
                     w.name, w.confirmed = gname, True
             if w.name is None and claim:
                 w.name, w.confirmed = claim, False
@@ -195,6 +196,9 @@ class CommandSources:
             name, confirmed = w.name, w.confirmed
         else:
             name, confirmed = self._name(key, claim)
+            if confirmed and claim and claim != name:
+                w = self.strangers.setdefault(key, _Writer(name, first_seen=now,
+                                                           false_claim=claim))
         if self._may_take_over(name):
             if self.obeyed is not None:
                 self.switches += 1
@@ -220,6 +224,7 @@ class CommandSources:
     def _undo_takeover(self, key: bytes, gname: str, now: float | None) -> bool:
         """The obeyed writer took over on a claim the graph now contradicts: it becomes a
         stranger and the controller before it is the one obeyed again."""
+        claimed = self.controller_name or ''
         if self._before is not None:
             self.obeyed, self.controller_name, self._last_obeyed = self._before
             if self.obeyed is not None:
@@ -228,7 +233,8 @@ class CommandSources:
             self.obeyed, self.controller_name = None, None
         self._before, self._confirmed = None, True
         self.obeyed_commands -= 1
-        self.strangers[key] = _Writer(gname, commands=1, first_seen=now)
+        self.strangers[key] = _Writer(gname, commands=1, first_seen=now,
+                                      false_claim=claimed)
         self.stranger_commands += 1
         return False
 
@@ -263,11 +269,14 @@ class CommandSources:
             'false_claims': self.false_claims,
             'stranger_publishers': len(self.strangers),
             'stranger_commands': self.stranger_commands,
-            'strangers': [{'node': w.name or '(unknown)', 'gid': k.hex(), 'commands': w.commands}
+            'strangers': [{'node': w.name or '(unknown)', 'gid': k.hex(), 'commands': w.commands,
+                           'false_claim': w.false_claim}
                           for k, w in self.strangers.items()],
         }
 
     def stranger_names(self) -> str:
-        """'name (n commands), ...' for a diagnostics value; '' when there are none."""
-        return ', '.join(f'{w.name or "(unknown)"} ({w.commands})'
+        """'name (n commands), ...' for a diagnostics value ('name claiming /x (n)' for a false
+        sender claim); '' when there are none."""
+        return ', '.join(f'{w.name or "(unknown)"}'
+                         f'{f" claiming {w.false_claim}" if w.false_claim else ""} ({w.commands})'
                          for w in self.strangers.values())

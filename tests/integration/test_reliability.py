@@ -105,6 +105,7 @@ def test_stranger_is_not_obeyed_named_controller(tmp_path, ros_env, claim):
     assert src['stranger_publishers'] == 1 and src['strangers'][0]['node'] == '/stranger'
     assert src['stranger_commands'] >= n // 2
     assert src['false_claims'] == (1 if claim else 0)
+    assert src['strangers'][0]['false_claim'] == claim
     assert r['guard']['fallback_steps'] == 0
     last = d[-1]
     assert last['stranger_publishers'] == '1' and '/stranger' in last['strangers']

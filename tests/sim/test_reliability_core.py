@@ -56,7 +56,7 @@ def test_first_writer_is_obeyed_others_counted_and_named():
     r = s.report()
     assert r['controller'] == '/controller' and r['stranger_commands'] == 50
     assert r['strangers'] == [{'node': '/stranger', 'gid': bytes([2] * 16).hex(),
-                               'commands': 50}]
+                               'commands': 50, 'false_claim': ''}]
     assert g.calls <= 3, 'the graph is not read per command of a known writer'
     assert s.stranger_names() == '/stranger (50)'
 
@@ -145,6 +145,7 @@ def test_a_false_claim_is_undone_when_the_graph_names_the_writer():
     r = s.report()
     assert r['false_claims'] == 1 and r['controller_switches'] == 0
     assert r['controller'] == '/controller' and r['strangers'][0]['node'] == '/impostor'
+    assert s.stranger_names() == '/impostor claiming /controller (1)'
     assert not s.admit(gid(3), 1.002, '/controller'), 'a stranger from then on'
     g.names[gid_key(gid(2))] = '/controller'
     assert s.admit(gid(2), 1.003, '/controller'), 'the real restart still takes over'
@@ -158,6 +159,7 @@ def test_a_false_claim_against_a_named_writer_counts_and_is_a_stranger():
     assert not s.admit(gid(3), 1.0, '/controller'), 'the graph already names it: no takeover'
     assert s.report()['strangers'][0]['node'] == '/impostor'
     assert s.report()['false_claims'] == 1
+    assert s.report()['strangers'][0]['false_claim'] == '/controller'
 
 
 def test_an_unnamed_writer_without_a_claim_still_waits_for_the_graph():
