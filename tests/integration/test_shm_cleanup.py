@@ -3,6 +3,7 @@ segments of a SIGKILLed process are removed, those of a live process are kept.""
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
@@ -15,6 +16,7 @@ from dds_shm import clean_dead_shm
 pytestmark = pytest.mark.ros
 
 SHM = Path("/dev/shm")
+SEGMENT = re.compile(r"^fastdds_[0-9a-f]{16}(_el)?$")
 # a DDS participant with a writer, alive until killed (prints 'up' once it exists)
 PEER = """
 import sys, time, rclpy
@@ -30,7 +32,11 @@ while True:
 
 
 def _segments() -> set[str]:
-    return {p.name for p in SHM.glob("fastdds_*")} if SHM.is_dir() else set()
+    """A participant's own segments and their lock files (ports, fastdds_port*, can be shared
+    by every participant of a domain and are not a process's own)."""
+    if not SHM.is_dir():
+        return set()
+    return {p.name for p in SHM.glob("fastdds_*") if SEGMENT.match(p.name)}
 
 
 def _start(env) -> subprocess.Popen:
