@@ -41,10 +41,13 @@ from hunting_sim.signals import bandpass, dominant_frequency
 G = 9.80665
 KMH = 3.6
 
-__all__ = ['DecelerationAnalysis', 'MAX_THRESHOLD', 'analyse', 'analyse_bag',
+__all__ = ['DecelerationAnalysis', 'MAX_THRESHOLD', 'RUN_DEFAULTS', 'analyse', 'analyse_bag',
            'decay_time_constant', 'envelope', 'validate_threshold']
 
 MAX_THRESHOLD = 10e-3  # m
+# The deceleration run of the studies and of a sweep's compute deceleration (docs/model.md
+# section 3): from start_kmh down to end_kmh at rate_kmh_per_s, the guiding wheelset y0_mm out.
+RUN_DEFAULTS = {'start_kmh': 400.0, 'rate_kmh_per_s': 2.5, 'end_kmh': 240.0, 'y0_mm': 3.0}
 
 
 @dataclass

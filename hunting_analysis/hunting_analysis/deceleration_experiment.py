@@ -20,12 +20,12 @@ from hunting_sim.speed_profile import DecelerationProfile
 from hunting_sim.vehicles import build_vehicle
 
 from .branch_analysis import KMH, analyse_hopf
-from .deceleration import analyse
+from .deceleration import RUN_DEFAULTS, analyse
 
 __all__ = ['DEFAULTS', 'BOGIES', 'experiment_models', 'offline_runs', 'linear_results',
            'row_of', 'trend8', 'graph_runs', 'graph_rows']
 
-DEFAULTS = {'start_kmh': 400.0, 'rate_kmh_per_s': 2.5, 'end_kmh': 240.0, 'y0_mm': 3.0,
+DEFAULTS = {**RUN_DEFAULTS,
             'rate_hz': 1000.0, 'substeps': 4, 'F_max': 50000.0}
 BOGIES = ('passive', 'active')
 

@@ -3,7 +3,9 @@
 * ``evaluate_point(spec, point)``: one row (dict) for one grid point: the axis values, then
   ``v_h_kmh``, ``f_h_hz``, ``hopf_type`` (compute hopf) and ``v_nl_kmh``, ``branch_type``,
   amplitude / band-limited frame acceleration / peak actuator force at ``report_kmh`` and the
-  peak force on the cycle at the fold (compute branch), ``error`` ('' on success), ``seconds``.
+  peak force on the cycle at the fold (compute branch), ``v_dec_kmh``, ``f_dec_hz``,
+  ``t_decay_s``, ``acc_band_g_dec`` (compute deceleration: the paper's method, a closed-loop
+  run from the spec's ``deceleration`` settings), ``error`` ('' on success), ``seconds``.
   A failing point is a row with its error, never an exception.
 * ``run_sweep(spec, out_dir, ...)``: every point on a ``dask.distributed`` cluster (a
   ``LocalCluster`` of one single-threaded worker process per core by default, in-process with
@@ -101,6 +103,36 @@ def _hopf(spec, model, tau, lag) -> dict:
             'hopf_type': _hopf_type(first_lyapunov(model, hp.V)), 'note': '', 'resolved': True}
 
 
+DECEL_F_MAX = 50000.0  # N: the actuator force limit of a deceleration run without F_max
+
+
+def _deceleration(spec, model, tau, lag, F_max) -> dict:
+    """The deceleration method on this point (docs/model.md section 3): the closed loop from
+    start_kmh to end_kmh, the guiding wheelset y0_mm out, the actuator with the point's delay,
+    lag and force limit; the critical speed where the motion last exceeds 0.5 mm."""
+    from hunting_sim.actuator import ActuatorModel
+    from hunting_sim.closed_loop import deceleration_run
+    from hunting_sim.speed_profile import DecelerationProfile
+
+    from .deceleration import analyse
+    d = spec.deceleration
+    act = ActuatorModel(tau=tau, T_a=lag, F_max=float(F_max or DECEL_F_MAX),
+                        n_actuators=model.n_actuators) if model.active else None
+    r = deceleration_run(model, DecelerationProfile(d['start_kmh'], d['rate_kmh_per_s'],
+                                                    d['end_kmh']),
+                         y0_lead=d['y0_mm'] * 1e-3, actuator=act, record_every=1)
+    res = r.result
+    a = analyse(res.t, res.speed, res.outputs['y_lead'], res.outputs['frame_acc_sensor'])
+    v = a.critical_speed_kmh
+    note = '' if a.found else (f'deceleration: still hunting at {d["end_kmh"]:g} km/h (lower '
+                               f'end_kmh)' if v is None else '; '.join(a.notes))
+    return {'v_dec_kmh': math.nan if v is None else float(v),
+            'f_dec_hz': math.nan if a.frequency_hz is None else float(a.frequency_hz),
+            't_decay_s': math.nan if a.t_decay_s is None else float(a.t_decay_s),
+            'acc_band_g_dec': math.nan if a.acc_band_peak_g is None else float(a.acc_band_peak_g),
+            'note': note}
+
+
 def _hopf_type(l1: dict) -> str:
     """The sign of the first Lyapunov coefficient when its two difference steps agree; with the
     PCHIP conicity tables they do not (non-smooth rhs, hopf.py): 'undetermined' (compute branch
@@ -183,6 +215,12 @@ def evaluate_point(spec: SweepSpec | dict, point: dict, index: int = -1) -> dict
             row.update(b)
             if row.get('hopf_type') == 'undetermined' and row['branch_type'] != 'none':
                 row['hopf_type'] = row['branch_type']
+        if 'deceleration' in spec.compute:
+            dres = _deceleration(spec, model, tau, lag, settings.get('F_max'))
+            note = dres.pop('note', '')
+            if note:
+                notes.append(note)
+            row.update(dres)
     except Exception as exc:  # noqa: BLE001 - a failed point is a row, never a lost sweep
         errors.append(f'{type(exc).__name__}: {" ".join(str(exc).split())}')
     row['note'] = '; '.join(notes)
@@ -200,6 +238,8 @@ def _columns(spec: SweepSpec) -> list:
                  'acc_band_g_report', 'force_kN_report', 'force_kN_fold']
         if 'F_max' in spec.fixed or 'F_max' in spec.axes:
             cols.append('force_ok')
+    if 'deceleration' in spec.compute:
+        cols += ['v_dec_kmh', 'f_dec_hz', 't_decay_s', 'acc_band_g_dec']
     return cols
 
 

@@ -15,9 +15,13 @@ SWEEP_DOC = """Maps of the critical speeds over a grid of gains, wear stages, ac
 and lag, force limit and model parameters (docs/sweeps.md). SPEC.yaml names the model, the
 fixed settings, the axes (lists or {start, stop, num}) and what to compute per point: hopf
 (V_H, f_H, Hopf type; 5-20 ms a point on HV3, 0.1-0.2 s with a delay: the exact
-delayed equation) and/or branch (V_nl, amplitude, frame
-acceleration and actuator force at report_kmh; seconds a point). Writes DIR/results.parquet
-(one row per point, a column per axis, v_h_kmh, f_h_hz, hopf_type, v_nl_kmh ..., error), as
+delayed equation), branch (V_nl, amplitude, frame
+acceleration and actuator force at report_kmh; seconds a point) and/or deceleration (the
+paper's method: a closed-loop run down from 400 km/h at 2.5 km/h/s unless the spec's
+deceleration mapping says otherwise; its critical speed v_dec_kmh, frequency, convergence
+time and band-limited frame acceleration; about 1 s a point on HV3, a second per 100 s of
+run). Writes DIR/results.parquet (one row per point, a column per axis, v_h_kmh, f_h_hz,
+hopf_type, v_nl_kmh, v_dec_kmh ..., error), as
 points finish: an interrupted sweep keeps its finished points, --resume computes the rest.
 
 Engine: dask.distributed. Default: a local cluster of one worker process per core; --workers

@@ -1,12 +1,13 @@
 """Design charts of a sweep result (``hunting sweep plot``, docs/sweeps.md); matplotlib (Agg),
 PNG + SVG, no ROS.
 
-One figure per speed quantity present (``v_nl_kmh``, ``v_h_kmh``): filled contours over two
-numeric axes (x, y), one panel per value of a third axis (e.g. tau; a fourth and further axes
-are reduced by their worst case, the minimum, and the title says so). On every panel the
-region where the speed is at least ``required x (1 + margin)`` is hatched and outlined: the
-gains stable at the operating speed with the margin. A third figure shows the actuator force
-(``force_kN_fold``, the peak force on the cycle at the fold) where the result has it.
+One figure per speed quantity present (``v_nl_kmh``, ``v_h_kmh``, ``v_dec_kmh``): filled
+contours over two numeric axes (x, y), one panel per value of a third axis (e.g. tau; a
+fourth and further axes are reduced by their worst case, the minimum, and the title says
+so). On every panel the region where the speed is at least ``required x (1 + margin)`` is
+hatched and outlined: the gains stable at the operating speed with the margin. A further
+figure shows the actuator force (``force_kN_fold``, the peak force on the cycle at the fold)
+where the result has it.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ __all__ = ['sweep_charts', 'grid_of']
 
 LABELS = {'v_nl_kmh': 'nonlinear critical speed V_nl [km/h]',
           'v_h_kmh': 'linear critical speed V_H [km/h]',
+          'v_dec_kmh': 'critical speed by deceleration [km/h]',
           'force_kN_fold': 'peak actuator force on the cycle at the fold [kN]'}
 UNITS = {'k1': 'N/m', 'c1': 'N s/m', 'k2': 'N/m^2', 'k3': 'N/m^3', 'c3': 'N s^3/m^3',
          'tau': 's', 'lag': 's', 'F_max': 'N'}
@@ -84,7 +86,7 @@ def sweep_charts(result: str, out_dir: str | None = None, *, x: str | None = Non
     out_dir = out_dir or (result if os.path.isdir(result) else os.path.dirname(result) or '.')
     need = required_kmh * (1 + margin)
     files = []
-    for key in ('v_nl_kmh', 'v_h_kmh', 'force_kN_fold'):
+    for key in ('v_nl_kmh', 'v_h_kmh', 'v_dec_kmh', 'force_kN_fold'):
         if key not in table.column_names:
             continue
         vals = np.array([np.nan if r[key] is None else r[key] for r in rows], float)

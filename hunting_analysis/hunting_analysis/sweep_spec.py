@@ -4,7 +4,7 @@
     wear: end-worn                  # new | mid-worn | end-worn | a conicity CSV
     bogie: active                   # passive | active (default: active when a gain, tau or
                                     #   lag is given)
-    compute: [hopf]                 # hopf and/or branch
+    compute: [hopf]                 # hopf, branch and/or deceleration
     fixed: {tau: 0.0, lag: 0.0}
     axes:
       k1: [0.0, 2.0e6, 4.0e6]       # a list ...
@@ -13,7 +13,9 @@
 Optional: ``params`` (a parameter YAML), ``speed_range_kmh: [lo, hi]``, ``pade_order`` (the
 Pade order of the delay in branch and of the start guesses in hopf, default 6), ``mesh``
 (branch collocation intervals, default 30), ``report_kmh`` (the speed of the branch's amplitude,
-acceleration and force columns, default 350).
+acceleration and force columns, default 350), ``deceleration`` (the run of compute
+deceleration: ``{start_kmh, rate_kmh_per_s, end_kmh, y0_mm}``, defaults 400, 2.5, 240, 3 as
+``hunting study full-vehicle``; at most ``DECEL_MAX_S`` simulated seconds a point).
 
 The keys of ``fixed`` and ``axes`` (each at most once over both): the gains k1, c1, k2, k3, c3
 [SI], ``tau`` and ``lag`` [s], ``F_max`` [N], ``wear`` (stage name or CSV path),
@@ -33,8 +35,10 @@ import numpy as np
 
 from hunting_sim.params import STAGES, ParameterError
 
+from .deceleration import RUN_DEFAULTS
+
 __all__ = ['SpecError', 'SweepSpec', 'load_spec', 'parse_spec', 'MAX_POINTS', 'MAX_AXIS',
-           'GAIN_KEYS', 'TAU_MAX_S', 'LAG_MAX_S']
+           'GAIN_KEYS', 'TAU_MAX_S', 'LAG_MAX_S', 'DECEL_DEFAULTS', 'DECEL_MAX_S']
 
 MAX_POINTS = 1_000_000  # a map beyond is days of branch work: split it into several sweeps
 MAX_AXIS = 100_000  # values of one axis
@@ -42,11 +46,16 @@ GAIN_KEYS = ('k1', 'c1', 'k2', 'k3', 'c3')
 GAIN_LIMITS = {'k1': 1e9, 'c1': 1e8, 'k2': 1e12, 'k3': 1e15, 'c3': 1e10}
 TAU_MAX_S = 0.2
 LAG_MAX_S = 0.2
-COMPUTE = ('hopf', 'branch')
+COMPUTE = ('hopf', 'branch', 'deceleration')
 TOP_KEYS = ('model', 'wear', 'bogie', 'compute', 'fixed', 'axes', 'params', 'speed_range_kmh',
-            'pade_order', 'mesh', 'report_kmh')
+            'pade_order', 'mesh', 'report_kmh', 'deceleration')
 RESERVED_COLUMNS = ('point', 'note', 'error', 'seconds', 'v_h_kmh', 'f_h_hz', 'hopf_type',
-                    'v_nl_kmh')
+                    'v_nl_kmh', 'v_dec_kmh')
+# the deceleration run of one point (docs/model.md section 3); the defaults are the study's
+DECEL_KEYS = {'start_kmh': (1.0, 1000.0, 'km/h'), 'rate_kmh_per_s': (0.01, 100.0, 'km/h/s'),
+              'end_kmh': (1.0, 1000.0, 'km/h'), 'y0_mm': (0.01, 20.0, 'mm')}
+DECEL_DEFAULTS = RUN_DEFAULTS
+DECEL_MAX_S = 3600.0  # simulated seconds of one point's run (about a minute of work)
 
 
 class SpecError(ValueError):
@@ -67,6 +76,7 @@ class SweepSpec:
     mesh: int = 30
     report_kmh: float = 350.0
     raw: dict = field(default_factory=dict)
+    deceleration: dict = field(default_factory=lambda: dict(DECEL_DEFAULTS))
 
     @property
     def n_points(self) -> int:
@@ -89,7 +99,9 @@ class SweepSpec:
                 'compute': list(self.compute), 'fixed': self.fixed,
                 'axes': {k: list(v) for k, v in self.axes.items()}, 'params': self.params,
                 'speed_range_kmh': list(self.speed_range_kmh), 'pade_order': self.pade_order,
-                'mesh': self.mesh, 'report_kmh': self.report_kmh}
+                'mesh': self.mesh, 'report_kmh': self.report_kmh,
+                **({'deceleration': dict(self.deceleration)}
+                   if 'deceleration' in self.compute else {})}
 
 
 def load_spec(path: str) -> SweepSpec:
@@ -271,10 +283,37 @@ def parse_spec(raw, base_dir: str = '.') -> SweepSpec:
         params = params if os.path.isabs(params) else os.path.join(base_dir, params)
         if not os.path.isfile(params):
             raise SpecError(f'params: {params}: no such file')
+    dec = _deceleration(raw.get('deceleration'), 'deceleration' in compute)
     spec = SweepSpec(model, fx.pop('wear', wear), bogie, tuple(compute), fx, axes, params,
-                     (lo, hi), order, mesh, rep, raw)
+                     (lo, hi), order, mesh, rep, raw, dec)
     _check_params(spec)
     return spec
+
+
+def _deceleration(d, computed: bool) -> dict:
+    """The deceleration run's settings (DECEL_DEFAULTS where not given), checked."""
+    if d is None:
+        return dict(DECEL_DEFAULTS)
+    if not computed:
+        raise SpecError('deceleration: given, but compute does not list deceleration')
+    if not isinstance(d, dict):
+        raise SpecError(f'deceleration: a mapping {{{", ".join(DECEL_KEYS)}}}, got '
+                        f'{type(d).__name__}')
+    for k in d:
+        if k not in DECEL_KEYS:
+            raise SpecError(f'deceleration.{k}: unknown key (keys: {", ".join(DECEL_KEYS)})')
+    out = dict(DECEL_DEFAULTS)
+    for k, (lo, hi, unit) in DECEL_KEYS.items():
+        if k in d:
+            out[k] = _num(f'deceleration.{k}', d[k], lo, hi, unit)
+    if not out['end_kmh'] < out['start_kmh']:
+        raise SpecError(f'deceleration: end_kmh {out["end_kmh"]:g} must be below start_kmh '
+                        f'{out["start_kmh"]:g}')
+    dur = (out['start_kmh'] - out['end_kmh']) / out['rate_kmh_per_s']
+    if dur > DECEL_MAX_S:
+        raise SpecError(f'deceleration: {dur:.0f} s of run a point, at most {DECEL_MAX_S:.0f} s '
+                        f'(raise rate_kmh_per_s or narrow start_kmh..end_kmh)')
+    return out
 
 
 def _check_params(spec: SweepSpec) -> None:

@@ -52,6 +52,17 @@ CASES = [
     (spec(fixed={'control_signal': 'front'}), 'control_signal: only the full vehicle'),
     (spec(colour='red'), 'colour: unknown key'),
     (spec(wear='new', fixed={'wear': 'new'}), 'wear: given at the top and in fixed/axes'),
+    (spec(deceleration={'end_kmh': 100}), 'deceleration: given, but compute does not list'),
+    (spec(compute=['deceleration'], deceleration=[300]), 'deceleration: a mapping'),
+    (spec(compute=['deceleration'], deceleration={'speed': 1}), 'deceleration.speed: unknown key'),
+    (spec(compute=['deceleration'], deceleration={'y0_mm': math.nan}),
+     'deceleration.y0_mm: must be a finite number in [0.01, 20] mm'),
+    (spec(compute=['deceleration'], deceleration={'rate_kmh_per_s': -1}),
+     'deceleration.rate_kmh_per_s: must be a finite number in [0.01, 100] km/h/s'),
+    (spec(compute=['deceleration'], deceleration={'start_kmh': 200}),
+     'deceleration: end_kmh 240 must be below start_kmh 200'),
+    (spec(compute=['deceleration'], deceleration={'rate_kmh_per_s': 0.01}),
+     'deceleration: 16000 s of run a point, at most 3600 s'),
 ]
 
 

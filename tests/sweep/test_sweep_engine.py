@@ -3,7 +3,9 @@
 * a sweep equals its points computed one by one (bit for bit, hopf with and without delay);
 * a LocalCluster of 2 worker processes gives the same rows as one in-process worker;
 * a sweep process killed mid-run and then --resume: every point exactly once;
-* the CLI: one-line errors with the documented exit codes.
+* the CLI: one-line errors with the documented exit codes;
+* compute deceleration (time integration) against compute branch (continuation): two methods,
+  one critical speed.
 """
 
 from __future__ import annotations
@@ -141,3 +143,33 @@ def test_plot_writes_png_and_svg(inprocess, tmp_path):
     assert all(os.path.getsize(f) > 1000 for f in files)
     with pytest.raises(ValueError, match='--x speed: not an axis'):
         sweep_charts(src, str(out), x='speed')
+
+
+def test_deceleration_sweep_agrees_with_the_continuation(cluster2, tmp_path):
+    """The deceleration method's critical speed on each point against the same point's branch
+    (collocation continuation, another method): the run decelerates through the fold of the
+    limit-cycle branch and the motion then decays, so v_dec lies below V_nl (and V_H), by the
+    speed lost while the cycle decays: at 2.5 km/h/s less than 20 km/h (8 s)."""
+    from hunting_analysis.sweep_plots import sweep_charts
+    raw = {'model': 'hv3', 'wear': 'end-worn', 'bogie': 'active',
+           'compute': ['hopf', 'branch', 'deceleration'], 'speed_range_kmh': [20.0, 450.0],
+           'axes': {'k1': [0.0, 4.0e6], 'c1': [0.0, 1.0e5]},
+           'deceleration': {'start_kmh': 300.0, 'rate_kmh_per_s': 2.5, 'end_kmh': 100.0}}
+    out = tmp_path / 'dec'
+    s = run_sweep(parse_spec(raw), str(out), scheduler=cluster2.scheduler_address,
+                  progress=False, chunk=1)
+    rows = rows_of(str(out))
+    assert s['n_points'] == 4 and s['failed_points'] == 0
+    for r in rows:
+        print(f"k1 {r['k1']:.0e} c1 {r['c1']:.0e}: V_H {r['v_h_kmh']:.1f}, V_nl "
+              f"{r['v_nl_kmh']:.1f}, v_dec {r['v_dec_kmh']:.1f} km/h, {r['f_dec_hz']:.2f} Hz")
+        assert r['error'] == '' and r['branch_type'] == 'subcritical', r
+        assert r['v_nl_kmh'] - 20.0 < r['v_dec_kmh'] < min(r['v_nl_kmh'], r['v_h_kmh']), r
+        assert r['f_dec_hz'] > 0 and r['t_decay_s'] > 0 and r['acc_band_g_dec'] > 0
+    # a stiffer law raises both, as the continuation says
+    by = {(r['k1'], r['c1']): r for r in rows}
+    for c1 in (0.0, 1.0e5):
+        assert by[4.0e6, c1]['v_dec_kmh'] > by[0.0, c1]['v_dec_kmh']
+    assert read_results(str(out))[1]['deceleration']['end_kmh'] == 100.0
+    files = sweep_charts(str(out), str(tmp_path / 'charts'), required_kmh=200, margin=0.0)
+    assert 'sweep-v_dec.png' in {os.path.basename(f) for f in files}
