@@ -205,14 +205,18 @@ def _axis(key, a, model, base_dir) -> list:
     return out
 
 
+def _known_keys(d, keys, what: str, prefix: str) -> None:
+    """``d`` is a mapping (else ``what``, got ...) of ``keys`` only (else the first other)."""
+    if not isinstance(d, dict):
+        raise SpecError(f'{what}, got {type(d).__name__}')
+    for k in d:
+        if k not in keys:
+            raise SpecError(f'{prefix}{k}: unknown key (keys: {", ".join(keys)})')
+
+
 def parse_spec(raw, base_dir: str = '.') -> SweepSpec:
     """Validate the spec mapping (see the module docstring)."""
-    if not isinstance(raw, dict):
-        raise SpecError(f'the spec must be a mapping (model, compute, axes ...), got '
-                        f'{type(raw).__name__}')
-    for k in raw:
-        if k not in TOP_KEYS:
-            raise SpecError(f'{k}: unknown key (keys: {", ".join(TOP_KEYS)})')
+    _known_keys(raw, TOP_KEYS, 'the spec must be a mapping (model, compute, axes ...)', '')
     model = raw.get('model', 'hv3')
     if model not in ('hv3', 'full'):
         raise SpecError(f"model: must be 'hv3' or 'full', got {model!r}")
@@ -296,12 +300,8 @@ def _deceleration(d, computed: bool) -> dict:
         return dict(DECEL_DEFAULTS)
     if not computed:
         raise SpecError('deceleration: given, but compute does not list deceleration')
-    if not isinstance(d, dict):
-        raise SpecError(f'deceleration: a mapping {{{", ".join(DECEL_KEYS)}}}, got '
-                        f'{type(d).__name__}')
-    for k in d:
-        if k not in DECEL_KEYS:
-            raise SpecError(f'deceleration.{k}: unknown key (keys: {", ".join(DECEL_KEYS)})')
+    _known_keys(d, DECEL_KEYS, f'deceleration: a mapping {{{", ".join(DECEL_KEYS)}}}',
+                'deceleration.')
     out = dict(DECEL_DEFAULTS)
     for k, (lo, hi, unit) in DECEL_KEYS.items():
         if k in d:
