@@ -19,8 +19,8 @@ delayed equation), branch (V_nl, amplitude, frame
 acceleration and actuator force at report_kmh; seconds a point) and/or deceleration (the
 paper's method: a closed-loop run down from 400 km/h at 2.5 km/h/s unless the spec's
 deceleration mapping says otherwise; its critical speed v_dec_kmh, frequency, convergence
-time and band-limited frame acceleration; about 1 s a point on HV3, a second per 100 s of
-run). Writes DIR/results.parquet (one row per point, a column per axis, v_h_kmh, f_h_hz,
+time and band-limited frame acceleration; about 1 s of compute per 100 s of run on
+HV3). Writes DIR/results.parquet (one row per point, a column per axis, v_h_kmh, f_h_hz,
 hopf_type, v_nl_kmh, v_dec_kmh ..., error), as
 points finish: an interrupted sweep keeps its finished points, --resume computes the rest.
 
