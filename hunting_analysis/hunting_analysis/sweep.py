@@ -104,6 +104,9 @@ def _hopf(spec, model, tau, lag) -> dict:
 
 
 DECEL_F_MAX = 50000.0  # N: the actuator force limit of a deceleration run without F_max
+# a displacement below the threshold this soon after the start is the initial transient dying
+# out (tens of periods at 5-10 Hz), not a cycle collapsing below V_nl: the result is censored
+DECEL_TRANSIENT_S = 2.0
 
 
 def _deceleration(spec, model, tau, lag, F_max) -> dict:
@@ -126,6 +129,12 @@ def _deceleration(spec, model, tau, lag, F_max) -> dict:
     v = a.critical_speed_kmh
     note = '' if a.found else (f'deceleration: still hunting at {d["end_kmh"]:g} km/h (lower '
                                f'end_kmh)' if v is None else '; '.join(a.notes))
+    if a.found and a.t_decay_s < DECEL_TRANSIENT_S:
+        # below the threshold within the first seconds: the initial displacement died out as
+        # a transient, and the critical speed is at or above the start (censored)
+        note = (f'deceleration: below the threshold {a.t_decay_s:.1f} s after the start: the '
+                f'critical speed is at or above start_kmh {d["start_kmh"]:g} km/h (raise it)')
+        v = None
     return {'v_dec_kmh': math.nan if v is None else float(v),
             'f_dec_hz': math.nan if a.frequency_hz is None else float(a.frequency_hz),
             't_decay_s': math.nan if a.t_decay_s is None else float(a.t_decay_s),

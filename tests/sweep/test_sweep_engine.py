@@ -173,3 +173,16 @@ def test_deceleration_sweep_agrees_with_the_continuation(cluster2, tmp_path):
     assert read_results(str(out))[1]['deceleration']['end_kmh'] == 100.0
     files = sweep_charts(str(out), str(tmp_path / 'charts'), required_kmh=200, margin=0.0)
     assert 'sweep-v_dec.png' in {os.path.basename(f) for f in files}
+
+
+def test_deceleration_started_below_the_critical_speed_is_censored_not_a_speed():
+    """A run that starts where the vehicle is stable only sees the initial displacement die
+    out: no critical speed, a note to raise start_kmh (the branch confirms: V_nl above it)."""
+    spec = parse_spec({'model': 'hv3', 'compute': ['branch', 'deceleration'],
+                       'speed_range_kmh': [20.0, 450.0], 'axes': {'k1': [4.0e6]},
+                       'fixed': {'c1': 1.0e5},
+                       'deceleration': {'start_kmh': 230.0, 'end_kmh': 200.0}})
+    r = evaluate_point(spec, {'k1': 4.0e6}, 0)
+    assert r['error'] == '' and r['v_nl_kmh'] > 230.0
+    assert r['v_dec_kmh'] != r['v_dec_kmh'] and r['t_decay_s'] < 2.0  # NaN: censored
+    assert 'at or above start_kmh 230 km/h' in r['note']
