@@ -186,3 +186,19 @@ def test_deceleration_started_below_the_critical_speed_is_censored_not_a_speed()
     assert r['error'] == '' and r['v_nl_kmh'] > 230.0
     assert r['v_dec_kmh'] != r['v_dec_kmh'] and r['t_decay_s'] < 2.0  # NaN: censored
     assert 'at or above start_kmh 230 km/h' in r['note']
+
+
+def test_deceleration_point_is_the_studys_run():
+    """A sweep point runs what `hunting study full-vehicle` and `make demo` run offline (same
+    profile, start displacement, force limit, control rate): the same critical speed to the
+    sample, so a map and the study can be read side by side."""
+    from hunting_analysis.deceleration_experiment import DEFAULTS, experiment_models, offline_runs
+    gains = {'k1': 2.0e6, 'c1': 1.0e5, 'k3': 1.0e12}
+    spec = parse_spec({'model': 'full', 'compute': ['deceleration'], 'bogie': 'active',
+                       'fixed': {'k3': gains['k3']}, 'axes': {'k1': [gains['k1']],
+                                                                'c1': [gains['c1']]}})
+    r = evaluate_point(spec, {'k1': gains['k1'], 'c1': gains['c1']}, 0)
+    models = experiment_models('full', None, 'end-worn', gains)
+    _, a = offline_runs({'active': models['active']}, DEFAULTS)['active']
+    assert r['error'] == '' and r['note'] == ''
+    assert r['v_dec_kmh'] == a.critical_speed_kmh and r['f_dec_hz'] == a.frequency_hz
