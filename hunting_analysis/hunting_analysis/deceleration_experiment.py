@@ -42,10 +42,13 @@ def experiment_models(model: str, params, wear: str, gains: dict, **options) -> 
 
 
 def offline_runs(models: dict, d: dict) -> dict:
-    """Deceleration runs of each model: {bogie: (DecelerationResult, DecelerationAnalysis)}."""
+    """Deceleration runs of each model: {bogie: (DecelerationResult, DecelerationAnalysis)}.
+    ``d``: DEFAULTS' keys, and optionally the actuator's delay ``tau`` and lag ``lag`` [s]
+    (default 0: the experiment's ideal actuator; a sweep point gives its own)."""
     out = {}
     for bogie, m in models.items():
-        act = ActuatorModel(F_max=d['F_max'], n_actuators=m.n_actuators,
+        act = ActuatorModel(tau=d.get('tau', 0.0), T_a=d.get('lag', 0.0), F_max=d['F_max'],
+                            n_actuators=m.n_actuators,
                             dt_hint=1.0 / d['rate_hz']) if m.active else None
         r = deceleration_run(m, _profile(d), y0_lead=d['y0_mm'] * 1e-3, actuator=act,
                              controller_rate=d['rate_hz'], substeps=d['substeps'],

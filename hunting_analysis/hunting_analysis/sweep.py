@@ -103,29 +103,20 @@ def _hopf(spec, model, tau, lag) -> dict:
             'hopf_type': _hopf_type(first_lyapunov(model, hp.V)), 'note': '', 'resolved': True}
 
 
-DECEL_F_MAX = 50000.0  # N: the actuator force limit of a deceleration run without F_max
 # a displacement below the threshold this soon after the start is the initial transient dying
 # out (tens of periods at 5-10 Hz), not a cycle collapsing below V_nl: the result is censored
 DECEL_TRANSIENT_S = 2.0
 
 
 def _deceleration(spec, model, tau, lag, F_max) -> dict:
-    """The deceleration method on this point (docs/model.md section 3): the closed loop from
-    start_kmh to end_kmh, the guiding wheelset y0_mm out, the actuator with the point's delay,
-    lag and force limit; the critical speed where the motion last exceeds 0.5 mm."""
-    from hunting_sim.actuator import ActuatorModel
-    from hunting_sim.closed_loop import deceleration_run
-    from hunting_sim.speed_profile import DecelerationProfile
-
-    from .deceleration import analyse
-    d = spec.deceleration
-    act = ActuatorModel(tau=tau, T_a=lag, F_max=float(F_max or DECEL_F_MAX),
-                        n_actuators=model.n_actuators) if model.active else None
-    r = deceleration_run(model, DecelerationProfile(d['start_kmh'], d['rate_kmh_per_s'],
-                                                    d['end_kmh']),
-                         y0_lead=d['y0_mm'] * 1e-3, actuator=act, record_every=1)
-    res = r.result
-    a = analyse(res.t, res.speed, res.outputs['y_lead'], res.outputs['frame_acc_sensor'])
+    """The deceleration method on this point (docs/model.md section 3): the study's offline
+    run (``deceleration_experiment.offline_runs``) from start_kmh to end_kmh, the guiding
+    wheelset y0_mm out, the actuator with the point's delay, lag and force limit (default:
+    the study's); the critical speed where the motion last exceeds 0.5 mm."""
+    from .deceleration_experiment import DEFAULTS, offline_runs
+    d = {**DEFAULTS, **spec.deceleration, 'tau': tau, 'lag': lag,
+         'F_max': float(F_max or DEFAULTS['F_max'])}
+    _, a = offline_runs({'point': model}, d)['point']
     v = a.critical_speed_kmh
     note = '' if a.found else (f'deceleration: still hunting at {d["end_kmh"]:g} km/h (lower '
                                f'end_kmh)' if v is None else '; '.join(a.notes))
