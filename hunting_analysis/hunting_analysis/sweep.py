@@ -118,8 +118,12 @@ def _deceleration(spec, model, tau, lag, F_max) -> dict:
          'F_max': float(F_max or DEFAULTS['F_max'])}
     _, a = offline_runs({'point': model}, d)['point']
     v = a.critical_speed_kmh
-    note = '' if a.found else (f'deceleration: still hunting at {d["end_kmh"]:g} km/h (lower '
-                               f'end_kmh)' if v is None else '; '.join(a.notes))
+    if a.found:
+        note = ''
+    elif a.hunting_amplitude_mm is None:  # |y_lead| never reached the threshold
+        note = 'deceleration: ' + '; '.join(a.notes) + ' (raise y0_mm or start_kmh)'
+    else:
+        note = f'deceleration: still hunting at {d["end_kmh"]:g} km/h (lower end_kmh)'
     if a.found and a.t_decay_s < DECEL_TRANSIENT_S:
         # below the threshold within the first seconds: the initial displacement died out as
         # a transient, and the critical speed is at or above the start (censored)

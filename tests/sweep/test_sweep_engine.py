@@ -202,3 +202,14 @@ def test_deceleration_point_is_the_studys_run():
     _, a = offline_runs({'active': models['active']}, DEFAULTS)['active']
     assert r['error'] == '' and r['note'] == ''
     assert r['v_dec_kmh'] == a.critical_speed_kmh and r['f_dec_hz'] == a.frequency_hz
+
+
+def test_deceleration_whose_displacement_never_reaches_the_threshold_says_so():
+    """y0_mm below the 0.5 mm threshold on a stable point: no hunting seen at all (not 'still
+    hunting', which a first version said)."""
+    spec = parse_spec({'model': 'hv3', 'compute': ['deceleration'], 'axes': {'k1': [4.0e6]},
+                       'fixed': {'c1': 1.0e5},
+                       'deceleration': {'start_kmh': 230.0, 'end_kmh': 200.0, 'y0_mm': 0.1}})
+    r = evaluate_point(spec, {'k1': 4.0e6}, 0)
+    assert r['error'] == '' and r['v_dec_kmh'] != r['v_dec_kmh']
+    assert 'never reached the threshold' in r['note'] and 'still hunting' not in r['note']
