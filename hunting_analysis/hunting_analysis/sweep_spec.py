@@ -38,7 +38,7 @@ from hunting_sim.params import STAGES, ParameterError
 from .deceleration import RUN_DEFAULTS
 
 __all__ = ['SpecError', 'SweepSpec', 'load_spec', 'parse_spec', 'MAX_POINTS', 'MAX_AXIS',
-           'GAIN_KEYS', 'TAU_MAX_S', 'LAG_MAX_S', 'DECEL_DEFAULTS', 'DECEL_MAX_S']
+           'GAIN_KEYS', 'TAU_MAX_S', 'LAG_MAX_S', 'DECEL_MAX_S']
 
 MAX_POINTS = 1_000_000  # a map beyond is days of branch work: split it into several sweeps
 MAX_AXIS = 100_000  # values of one axis
@@ -51,10 +51,10 @@ TOP_KEYS = ('model', 'wear', 'bogie', 'compute', 'fixed', 'axes', 'params', 'spe
             'pade_order', 'mesh', 'report_kmh', 'deceleration')
 RESERVED_COLUMNS = ('point', 'note', 'error', 'seconds', 'v_h_kmh', 'f_h_hz', 'hopf_type',
                     'v_nl_kmh', 'v_dec_kmh')
-# the deceleration run of one point (docs/model.md section 3); the defaults are the study's
+# the deceleration run of one point (docs/model.md section 3); its defaults are the
+# study's, deceleration.RUN_DEFAULTS
 DECEL_KEYS = {'start_kmh': (1.0, 1000.0, 'km/h'), 'rate_kmh_per_s': (0.01, 100.0, 'km/h/s'),
               'end_kmh': (1.0, 1000.0, 'km/h'), 'y0_mm': (0.01, 20.0, 'mm')}
-DECEL_DEFAULTS = RUN_DEFAULTS
 DECEL_MAX_S = 3600.0  # simulated seconds of one point's run (about a minute of work)
 
 
@@ -76,7 +76,7 @@ class SweepSpec:
     mesh: int = 30
     report_kmh: float = 350.0
     raw: dict = field(default_factory=dict)
-    deceleration: dict = field(default_factory=lambda: dict(DECEL_DEFAULTS))
+    deceleration: dict = field(default_factory=lambda: dict(RUN_DEFAULTS))
 
     @property
     def n_points(self) -> int:
@@ -295,14 +295,14 @@ def parse_spec(raw, base_dir: str = '.') -> SweepSpec:
 
 
 def _deceleration(d, computed: bool) -> dict:
-    """The deceleration run's settings (DECEL_DEFAULTS where not given), checked."""
+    """The deceleration run's settings (RUN_DEFAULTS where not given), checked."""
     if d is None:
-        return dict(DECEL_DEFAULTS)
+        return dict(RUN_DEFAULTS)
     if not computed:
         raise SpecError('deceleration: given, but compute does not list deceleration')
     _known_keys(d, DECEL_KEYS, f'deceleration: a mapping {{{", ".join(DECEL_KEYS)}}}',
                 'deceleration.')
-    out = dict(DECEL_DEFAULTS)
+    out = dict(RUN_DEFAULTS)
     for k, (lo, hi, unit) in DECEL_KEYS.items():
         if k in d:
             out[k] = _num(f'deceleration.{k}', d[k], lo, hi, unit)

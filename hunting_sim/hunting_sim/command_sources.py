@@ -121,22 +121,22 @@ class CommandSources:
     false_claims: int = 0  # writers whose sender claim the graph contradicted
     _now: float | None = None  # commands without a GID (an RMW that gives none): admitted
     _confirmed: bool = True  # False: the obeyed writer is known by its claim only
-    _before: tuple | None = None  # (obeyed, controller_name) before a takeover on a claim
+    # (obeyed, controller_name, _last_obeyed) before a takeover on an unconfirmed claim
+    _before: tuple | None = None
 
     def _look(self, key: bytes) -> tuple[str | None, bool]:
         if self.lookup is None:
             return None, True
         return self.lookup(key)
 
-    def _name(self, key: bytes, claim: str | None) -> tuple[str | None, bool]:
-        """(name, confirmed): the graph's name of the writer, or its claim while the graph
-        has none (then confirmed is False)."""
+    def _name(self, key: bytes, claim: str | None) -> tuple[str | None, bool, str]:
+        """(name, confirmed, false claim): the graph's name of the writer, or its claim while
+        the graph has none (then confirmed is False); the claim when the graph contradicts it
+        ('' otherwise)."""
         name = self._look(key)[0]
-        if name is not None:
-            if claim:
-                self._check_claim(claim, name)
-            return name, True
-        return (claim or None), not claim
+        if name is None:
+            return (claim or None), not claim, ''
+        return name, True, ('' if not claim or self._check_claim(claim, name) else claim)
 
     def _check_claim(self, name: str | None, gname: str) -> bool:
         """The graph named a writer known by its claim ``name``: True when they agree."""
@@ -193,12 +193,9 @@ class CommandSources:
                 w.commands += 1
                 self.stranger_commands += 1
                 return False
-            name, confirmed = w.name, w.confirmed
+            name, confirmed, false_claim = w.name, w.confirmed, w.false_claim
         else:
-            name, confirmed = self._name(key, claim)
-            if confirmed and claim and claim != name:
-                w = self.strangers.setdefault(key, _Writer(name, first_seen=now,
-                                                           false_claim=claim))
+            name, confirmed, false_claim = self._name(key, claim)
         if self._may_take_over(name):
             if self.obeyed is not None:
                 self.switches += 1
@@ -214,10 +211,9 @@ class CommandSources:
                 self.controller_name = name
             self.strangers.pop(key, None)
             return True
-        w = self.strangers.setdefault(key, _Writer(name, first_seen=now, confirmed=confirmed))
-        if w.name is None:
-            w.name = name
-        w.commands += 1
+        # a new writer (a known stranger that may not take over returned above)
+        self.strangers[key] = _Writer(name, commands=1, first_seen=now, confirmed=confirmed,
+                                      false_claim=false_claim)
         self.stranger_commands += 1
         return False
 
